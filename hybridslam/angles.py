@@ -1,0 +1,28 @@
+"""The one place that wraps angles.
+
+Every heading and bearing difference in the project goes through :func:`wrap_angle`, so that an
+innovation of 359 degrees is never mistaken for a large error.
+"""
+
+import numpy as np
+
+
+def wrap_angle(angle):
+    """Wrap angles to ``[-pi, pi)``.
+
+    Parameters
+    ----------
+    angle : array_like [rad]
+
+    Returns
+    -------
+    ndarray or float [rad], same shape as ``angle``.
+    """
+    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def circular_mean(angles, weights, axis=-1):
+    """Weighted circular mean ``atan2(sum w sin a, sum w cos a)`` along ``axis`` [rad]."""
+    s = np.sum(weights * np.sin(angles), axis=axis)
+    c = np.sum(weights * np.cos(angles), axis=axis)
+    return np.arctan2(s, c)

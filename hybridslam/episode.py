@@ -1,0 +1,272 @@
+"""The episode: one run's data, the only thing estimators read.
+
+An episode joins the simulator (or a dataset loader) to the estimators. One recording can be
+replayed through every variant, so that comparisons are paired on identical noise.
+
+The array names are a public contract: external tools write them.
+
+==================  ========  =====================================================================
+field               shape     meaning
+==================  ========  =====================================================================
+``control_t``       (K,)      time at the end of control step k [s]
+``control_dt``      (K,)      duration of control step k [s] (zero-length steps are allowed)
+``odometry``        (K, 2)    measured ``[v, omega]`` during step k [m/s, rad/s]
+``obs_step``        (J,)      index k of the control step after which observation j was taken
+``obs_range``       (J,)      measured range [m]
+``obs_bearing``     (J,)      measured bearing, counter-clockwise from the robot's x axis [rad]
+``obs_id``          (J,)      landmark id, ``-1`` where the association is unknown
+``initial_pose``    (3,)      ``[x, y, theta]`` before step 0 [m, m, rad]
+==================  ========  =====================================================================
+
+Optional fields:
+
+==================  ========  =====================================================================
+``truth_pose``      (K, 3)    true pose after each control step [m, m, rad]
+``landmark_ids``    (N,)      ids of the true landmarks
+``landmarks``       (N, 2)    true landmark positions [m]
+``odometry_cov``    (2, 2)    nominal per-step covariance of the odometry ``[v, omega]``
+                              [(m/s)^2, (rad/s)^2]
+``observation_cov`` (2, 2)    nominal covariance of ``[range, bearing]`` [m^2, rad^2]
+``obs_true_id``     (J,)      the true landmark id of each observation, also where ``obs_id`` is
+                              hidden (-1); used to score data association
+``meta_json``       ()        a JSON string of free-form provenance (world, seed, source file)
+==================  ========  =====================================================================
+
+Files are compressed ``.npz`` archives written and read without pickle.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import zipfile
+from dataclasses import dataclass, field, fields
+
+import numpy as np
+
+from .errors import EpisodeError
+
+__all__ = ["Episode", "load_episode", "save_episode"]
+
+_REQUIRED = {
+    "control_t": ((None,), np.floating),
+    "control_dt": ((None,), np.floating),
+    "odometry": ((None, 2), np.floating),
+    "obs_step": ((None,), np.integer),
+    "obs_range": ((None,), np.floating),
+    "obs_bearing": ((None,), np.floating),
+    "obs_id": ((None,), np.integer),
+    "initial_pose": ((3,), np.floating),
+}
+_OPTIONAL = {
+    "truth_pose": ((None, 3), np.floating),
+    "landmark_ids": ((None,), np.integer),
+    "landmarks": ((None, 2), np.floating),
+    "odometry_cov": ((2, 2), np.floating),
+    "observation_cov": ((2, 2), np.floating),
+    "obs_true_id": ((None,), np.integer),
+}
+
+
+@dataclass
+class Episode:
+    """One run's odometry, observations and (optionally) ground truth. See the module docstring."""
+
+    control_t: np.ndarray
+    control_dt: np.ndarray
+    odometry: np.ndarray
+    obs_step: np.ndarray
+    obs_range: np.ndarray
+    obs_bearing: np.ndarray
+    obs_id: np.ndarray
+    initial_pose: np.ndarray
+    truth_pose: np.ndarray | None = None
+    landmark_ids: np.ndarray | None = None
+    landmarks: np.ndarray | None = None
+    odometry_cov: np.ndarray | None = None
+    observation_cov: np.ndarray | None = None
+    obs_true_id: np.ndarray | None = None
+    meta: dict = field(default_factory=dict)
+
+    def __post_init__(self):
+        for name, (_, kind) in {**_REQUIRED, **_OPTIONAL}.items():
+            value = getattr(self, name)
+            if value is None:
+                continue
+            arr = np.asarray(value)
+            if np.issubdtype(kind, np.integer) and arr.size and not np.issubdtype(
+                arr.dtype, np.integer
+            ):
+                if not np.all(np.isfinite(arr)) or np.any(arr != np.round(arr)):
+                    raise EpisodeError(f"episode field '{name}' must hold integers, got {arr.dtype}")
+            dtype = np.int64 if np.issubdtype(kind, np.integer) else np.float64
+            try:
+                setattr(self, name, np.array(arr, dtype=dtype))
+            except (TypeError, ValueError) as err:
+                raise EpisodeError(f"episode field '{name}' is not numeric: {err}") from err
+        validate(self)
+
+    # --- convenience -----------------------------------------------------------------------
+    @property
+    def n_steps(self) -> int:
+        """K, the number of control steps."""
+        return int(self.control_t.shape[0])
+
+    @property
+    def n_observations(self) -> int:
+        """J, the number of range-bearing observations."""
+        return int(self.obs_step.shape[0])
+
+    @property
+    def has_truth(self) -> bool:
+        return self.truth_pose is not None
+
+    @property
+    def has_landmark_truth(self) -> bool:
+        return self.landmarks is not None
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """All array fields that are set, by their contract names."""
+        out = {}
+        for f in fields(self):
+            if f.name == "meta":
+                continue
+            value = getattr(self, f.name)
+            if value is not None:
+                out[f.name] = value
+        return out
+
+    def window(self, start_step: int, stop_step: int) -> Episode:
+        """The steps ``[start_step, stop_step)`` as a new episode starting from the true pose there.
+
+        The initial pose is the true pose before ``start_step`` where truth exists, else the
+        episode's own initial pose (only valid for ``start_step == 0``).
+        """
+        if not 0 <= start_step < stop_step <= self.n_steps:
+            raise EpisodeError(
+                f"window [{start_step}, {stop_step}) is outside the episode's {self.n_steps} steps"
+            )
+        if start_step > 0 and self.truth_pose is None:
+            raise EpisodeError("a window that does not start at step 0 needs truth_pose")
+        sel = (self.obs_step >= start_step) & (self.obs_step < stop_step)
+        init = self.initial_pose if start_step == 0 else self.truth_pose[start_step - 1]
+        kw = self.arrays()
+        for name in ("control_t", "control_dt", "odometry", "truth_pose"):
+            if name in kw:
+                kw[name] = kw[name][start_step:stop_step]
+        for name in ("obs_range", "obs_bearing", "obs_id", "obs_true_id"):
+            if name in kw:
+                kw[name] = kw[name][sel]
+        kw["obs_step"] = self.obs_step[sel] - start_step
+        kw["initial_pose"] = init
+        return Episode(**kw, meta=dict(self.meta))
+
+
+def _check_shape(name: str, arr: np.ndarray, shape: tuple) -> None:
+    if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
+        want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
+        raise EpisodeError(f"episode field '{name}' has shape {arr.shape}, expected {want}")
+
+
+def validate(ep: Episode) -> None:
+    """Check the episode contract; raise :class:`EpisodeError` naming the first broken field."""
+    for name, (shape, _) in _REQUIRED.items():
+        _check_shape(name, getattr(ep, name), shape)
+    for name, (shape, _) in _OPTIONAL.items():
+        if getattr(ep, name) is not None:
+            _check_shape(name, getattr(ep, name), shape)
+    k = ep.control_t.shape[0]
+    j = ep.obs_step.shape[0]
+    for name in ("control_dt", "odometry"):
+        if getattr(ep, name).shape[0] != k:
+            raise EpisodeError(
+                f"episode field '{name}' has {getattr(ep, name).shape[0]} rows, "
+                f"but control_t has {k}"
+            )
+    for name in ("obs_range", "obs_bearing", "obs_id", "obs_true_id"):
+        value = getattr(ep, name)
+        if value is not None and value.shape[0] != j:
+            raise EpisodeError(
+                f"episode field '{name}' has {value.shape[0]} rows, but obs_step has {j}"
+            )
+    for name, value in ep.arrays().items():
+        if np.issubdtype(value.dtype, np.floating) and not np.all(np.isfinite(value)):
+            rows = ~np.isfinite(value).reshape(value.shape[0], -1).all(axis=1) if value.ndim else [True]
+            bad = int(np.flatnonzero(rows)[0])
+            raise EpisodeError(f"episode field '{name}' holds a non-finite value (row {bad})")
+    if k and np.any(ep.control_dt < 0):
+        raise EpisodeError(
+            f"episode field 'control_dt' is negative at step {int(np.argmax(ep.control_dt < 0))}"
+        )
+    if k > 1 and np.any(np.diff(ep.control_t) < 0):
+        raise EpisodeError(
+            f"episode field 'control_t' decreases at step {int(np.argmax(np.diff(ep.control_t) < 0)) + 1}"
+        )
+    if j:
+        if ep.obs_step.min() < 0 or ep.obs_step.max() >= k:
+            raise EpisodeError(f"episode field 'obs_step' must lie in [0, {k}), got "
+                               f"[{ep.obs_step.min()}, {ep.obs_step.max()}]")
+        if np.any(np.diff(ep.obs_step) < 0):
+            raise EpisodeError("episode field 'obs_step' must be sorted (non-decreasing)")
+        if np.any(ep.obs_range < 0):
+            raise EpisodeError(
+                f"episode field 'obs_range' is negative at row {int(np.argmax(ep.obs_range < 0))}"
+            )
+        if ep.obs_id.min() < -1:
+            raise EpisodeError("episode field 'obs_id' must be a landmark id >= 0 or -1 (unknown)")
+    if (ep.landmarks is None) != (ep.landmark_ids is None):
+        raise EpisodeError("episode fields 'landmarks' and 'landmark_ids' must be given together")
+    if ep.landmarks is not None and ep.landmarks.shape[0] != ep.landmark_ids.shape[0]:
+        raise EpisodeError(
+            f"episode field 'landmarks' has {ep.landmarks.shape[0]} rows, "
+            f"but 'landmark_ids' has {ep.landmark_ids.shape[0]}"
+        )
+    if ep.truth_pose is not None and ep.truth_pose.shape[0] != k:
+        raise EpisodeError(
+            f"episode field 'truth_pose' has {ep.truth_pose.shape[0]} rows, but control_t has {k}"
+        )
+    for name in ("odometry_cov", "observation_cov"):
+        cov = getattr(ep, name)
+        if cov is not None:
+            if not np.allclose(cov, cov.T) or np.any(np.linalg.eigvalsh(cov) <= 0):
+                raise EpisodeError(f"episode field '{name}' must be symmetric positive definite")
+
+
+def save_episode(ep: Episode, path: str | os.PathLike) -> None:
+    """Write ``ep`` to a compressed ``.npz`` (no pickle). Written to a temporary file first, so
+    that an existing file is never left half-written."""
+    path = os.fspath(path)
+    if not path.endswith(".npz"):
+        raise EpisodeError(f"episode file '{path}' must end in .npz")
+    arrays = ep.arrays()
+    arrays["meta_json"] = np.array(json.dumps(ep.meta, default=str))
+    tmp = path + ".tmp.npz"
+    np.savez_compressed(tmp, **arrays)
+    os.replace(tmp, path)
+
+
+def load_episode(path: str | os.PathLike) -> Episode:
+    """Read and validate an episode file; errors name the file and the field."""
+    path = os.fspath(path)
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            contents = {name: data[name] for name in data.files}
+    except FileNotFoundError as err:
+        raise EpisodeError(f"episode file '{path}' does not exist") from err
+    except (zipfile.BadZipFile, OSError, ValueError) as err:
+        raise EpisodeError(f"episode file '{path}' is not a readable .npz archive: {err}") from err
+    missing = [name for name in _REQUIRED if name not in contents]
+    if missing:
+        raise EpisodeError(f"episode file '{path}' lacks required field(s) {', '.join(missing)}")
+    meta = {}
+    if "meta_json" in contents:
+        try:
+            meta = json.loads(str(contents.pop("meta_json")))
+        except json.JSONDecodeError as err:
+            raise EpisodeError(f"episode file '{path}': field 'meta_json' is not JSON") from err
+    known = set(_REQUIRED) | set(_OPTIONAL)
+    kw = {name: value for name, value in contents.items() if name in known}
+    try:
+        return Episode(**kw, meta=meta)
+    except EpisodeError as err:
+        raise EpisodeError(f"episode file '{path}': {err}") from err

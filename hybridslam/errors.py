@@ -1,0 +1,20 @@
+"""One project exception, with a subclass per layer.
+
+Every message names what is wrong and where: the field, the value, the unit, the file.
+"""
+
+
+class HybridSlamError(Exception):
+    """Base class of every error the library raises on purpose."""
+
+
+class EpisodeError(HybridSlamError, ValueError):
+    """An episode (in memory or on disk) breaks the episode contract."""
+
+
+class ConfigError(HybridSlamError, ValueError):
+    """A filter or experiment option is out of its range or unknown."""
+
+
+class DatasetError(HybridSlamError, ValueError):
+    """A recorded dataset file is missing or malformed (names file and line)."""

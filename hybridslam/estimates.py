@@ -1,0 +1,68 @@
+"""Point estimates of a particle set: weighted mean pose, its covariance, best particle, map.
+
+Mean pose: ``x_bar = sum_m w_m x_m`` for position and the circular mean for heading.
+Covariance (of the Gaussian mixture the particles represent)::
+
+    P = sum_m w_m [ (x_m - x_bar)(x_m - x_bar)^T + P_m ]
+
+with the heading difference wrapped and ``P_m`` a particle's own pose covariance where it
+carries one (FastSLAM 2.0 between samples), else zero.
+"""
+
+import numpy as np
+
+from .angles import circular_mean, wrap_angle
+
+
+def pose_estimate(poses, weights, pose_covs=None):
+    """Weighted mean and covariance of pose hypotheses.
+
+    Parameters
+    ----------
+    poses : (..., M, 3) [m, m, rad]
+    weights : (M,) normalised
+    pose_covs : (..., M, 3, 3) or None
+
+    Returns
+    -------
+    mean : (..., 3); cov : (..., 3, 3)
+    """
+    mean = np.empty(poses.shape[:-2] + (3,))
+    mean[..., :2] = np.einsum("m,...mi->...i", weights, poses[..., :2])
+    mean[..., 2] = circular_mean(poses[..., 2], weights, axis=-1)
+    dev = poses - mean[..., None, :]
+    dev[..., 2] = wrap_angle(dev[..., 2])
+    cov = np.einsum("m,...mi,...mj->...ij", weights, dev, dev)
+    if pose_covs is not None:
+        cov = cov + np.einsum("m,...mij->...ij", weights, pose_covs)
+    return mean, cov
+
+
+def map_estimate(means, covs, known, weights, mode="weighted"):
+    """The map as one Gaussian per landmark slot.
+
+    Parameters
+    ----------
+    means, covs, known : (M, N, 2), (M, N, 2, 2), (M, N)
+    weights : (M,) normalised
+    mode : ``weighted`` (moment-matched over the particles that know the slot, weighted) or
+        ``best`` (the highest-weight particle's map)
+
+    Returns
+    -------
+    slots : (L,) indices of slots in the estimate; mean : (L, 2); cov : (L, 2, 2)
+    """
+    if mode == "best":
+        b = int(np.argmax(weights))
+        slots = np.flatnonzero(known[b])
+        return slots, means[b, slots].copy(), covs[b, slots].copy()
+    wk = weights[:, None] * known  # (M, N)
+    total = wk.sum(axis=0)
+    slots = np.flatnonzero(total > 0.5)
+    wk = wk[:, slots] / total[slots]
+    mu = np.einsum("mn,mni->ni", wk, means[:, slots])
+    dev = means[:, slots] - mu[None]
+    cov = np.einsum("mn,mnij->nij", wk, covs[:, slots]) + np.einsum(
+        "mn,mni,mnj->nij", wk, dev, dev
+    )
+    return slots, mu, cov
