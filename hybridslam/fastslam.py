@@ -125,6 +125,8 @@ class FastSLAM:
         self.slot_of_id: dict[int, int] = {}
         self.slot_ids = np.zeros(0, dtype=np.int64)
         self.resample_count = 0
+        # per-run records of stages (weights before/after a stage, acceptance rates, ...)
+        self.extras: dict = {}
         # stages by position in the pipeline; each is a callable(filter, epoch) -> None
         self.proposal_stages: list = []
         self.weight_stages: list = []
@@ -245,12 +247,15 @@ class FastSLAM:
             ancestors=int(np.unique(self.particles.ancestors).size),
         )
 
-    def commit(self, epoch: Epoch, mask=None, extra_log_weight=None) -> None:
+    def commit(self, epoch: Epoch, mask=None, extra_log_weight=None, reweight=True) -> None:
         """Update the observed landmarks of the particles in ``mask`` from the epoch's snapshot
-        at their current poses, and add the measurement log likelihood to their weights.
+        at their current poses and, with ``reweight``, add the measurement log likelihood (and
+        ``extra_log_weight``) to their log weights.
 
         Called once by :meth:`update`; again by a stage for the particles it moved, after it
-        restored their weights to ``epoch.log_weights_before`` (plus any correction).
+        set their weights to what they should be before this epoch's likelihood (typically
+        ``epoch.log_weights_before``). ``reweight=False`` serves moves that keep the weight
+        (a Metropolis-Hastings move after resampling).
         """
         p = self.particles
         sel = slice(None) if mask is None else np.flatnonzero(mask)
@@ -263,6 +268,8 @@ class FastSLAM:
         p.means[rows, slots] = mu
         p.covs[rows, slots] = S
         p.known[rows, slots] = True
+        if not reweight:
+            return
         p.log_weights[sel] = p.log_weights[sel] + loglik
         if extra_log_weight is not None:
             p.log_weights[sel] = p.log_weights[sel] + extra_log_weight

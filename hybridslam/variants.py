@@ -1,0 +1,56 @@
+"""Named variants as plain mappings -> :class:`~hybridslam.config.FilterConfig`.
+
+A variant mapping is what ``conf/variant/*.yaml`` holds (and what a script may write by hand)::
+
+    name: fastslam1
+    proposal: fastslam1          # fastslam1 | fastslam2
+    particles: 100
+    resampler: systematic
+    resample_policy: ess         # ess | always | never
+    resample_threshold: 0.75
+    map_estimate: weighted       # weighted | best
+    association: known           # known | unknown
+    odometry_cov_scale: 1.0
+    observation_cov_scale: 1.0
+    stages: []                   # soft-computing stages, see hybridslam.soft
+
+Unknown keys are an error naming the key, so a typo never silently runs the default.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from .config import FilterConfig
+from .errors import ConfigError
+
+_FIELDS = {
+    "name", "proposal", "particles", "resampler", "resample_policy", "resample_threshold",
+    "map_estimate", "association", "association_options", "odometry_cov", "observation_cov",
+    "odometry_cov_scale", "observation_cov_scale", "stages",
+}
+# keys a variant file may carry for other layers (the app's bookkeeping, a baseline's own kind)
+_IGNORED = {"kind", "description"}
+
+
+def filter_config_from_mapping(spec: Mapping, where: str = "variant") -> FilterConfig:
+    """Build and validate a FilterConfig from a variant mapping; errors name ``where.key``."""
+    spec = dict(spec)
+    unknown = set(spec) - _FIELDS - _IGNORED
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown key(s) {', '.join(sorted(unknown))}; "
+            f"known keys are {', '.join(sorted(_FIELDS))}"
+        )
+    for key in _IGNORED:
+        spec.pop(key, None)
+    stages = spec.pop("stages", None) or []
+    try:
+        config = FilterConfig(**spec)
+    except ConfigError as err:
+        raise ConfigError(f"{where}: {err}") from err
+    if stages:
+        from .soft import build_stages
+
+        config.stages = build_stages(stages, where=f"{where}.stages")
+    return config
