@@ -54,3 +54,30 @@ def filter_config_from_mapping(spec: Mapping, where: str = "variant") -> FilterC
 
         config.stages = build_stages(stages, where=f"{where}.stages")
     return config
+
+
+# Estimators that are not particle filters (baselines, smoothing) register a runner here:
+# ``runner(episode, spec: dict, seed: int) -> RunResult``; a variant mapping selects one with
+# ``kind: NAME``. Particle-filter variants have no kind (or ``kind: particle_filter``).
+BASELINE_RUNNERS: dict = {}
+
+
+def _load_baselines():
+    from . import baselines  # noqa: F401  (registers its runners)
+
+
+def run_variant(episode, spec: Mapping, seed: int = 0, where: str = "variant"):
+    """Run the variant a mapping describes over ``episode``; see :data:`BASELINE_RUNNERS`."""
+    from .runner import run_filter
+
+    spec = dict(spec)
+    kind = spec.get("kind", "particle_filter")
+    if kind in (None, "particle_filter"):
+        return run_filter(episode, filter_config_from_mapping(spec, where), seed)
+    _load_baselines()
+    if kind not in BASELINE_RUNNERS:
+        raise ConfigError(
+            f"{where}.kind={kind!r} is not one of particle_filter, "
+            + ", ".join(sorted(BASELINE_RUNNERS))
+        )
+    return BASELINE_RUNNERS[kind](episode, spec, seed)
