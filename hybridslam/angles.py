@@ -23,6 +23,8 @@ def wrap_angle(angle):
 
 def circular_mean(angles, weights, axis=-1):
     """Weighted circular mean ``atan2(sum w sin a, sum w cos a)`` along ``axis`` [rad]."""
+    if axis in (-1, np.ndim(angles) - 1) and np.ndim(weights) == 1:
+        return np.arctan2(np.sin(angles) @ weights, np.cos(angles) @ weights)
     s = np.sum(weights * np.sin(angles), axis=axis)
     c = np.sum(weights * np.cos(angles), axis=axis)
     return np.arctan2(s, c)

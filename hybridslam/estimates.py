@@ -28,11 +28,12 @@ def pose_estimate(poses, weights, pose_covs=None):
     mean : (..., 3); cov : (..., 3, 3)
     """
     mean = np.empty(poses.shape[:-2] + (3,))
-    mean[..., :2] = np.einsum("m,...mi->...i", weights, poses[..., :2])
+    # matmul rather than einsum: einsum's per-call overhead dominates on these small stacks
+    mean[..., :2] = (weights @ poses[..., :2])
     mean[..., 2] = circular_mean(poses[..., 2], weights, axis=-1)
     dev = poses - mean[..., None, :]
     dev[..., 2] = wrap_angle(dev[..., 2])
-    cov = np.einsum("m,...mi,...mj->...ij", weights, dev, dev)
+    cov = np.swapaxes(dev * weights[:, None], -1, -2) @ dev
     if pose_covs is not None:
         cov = cov + np.einsum("m,...mij->...ij", weights, pose_covs)
     return mean, cov

@@ -41,7 +41,7 @@ from .landmarks import ekf_update
 from .models.motion import motion_jacobians, propagate, propagate_block
 from .models.observation import innovation, observation_jacobians, predict_observation
 from .particles import ParticleSet
-from .resampling import effective_sample_size, get_resampler, should_resample
+from .resampling import effective_sample_size, get_resampler
 
 # a floor on pose covariances so that a Cholesky factor exists after zero-length steps
 _POSE_JITTER = 1e-12 * np.eye(3)
@@ -112,6 +112,7 @@ class FastSLAM:
         self.rng = rng
         self.odometry_cov = np.asarray(odometry_cov, dtype=float)
         self.observation_cov = np.asarray(observation_cov, dtype=float)
+        self._odometry_chol = np.linalg.cholesky(self.odometry_cov)
         self._resample = get_resampler(config.resampler)
         self.track_prior = track_prior or config.proposal == "fastslam2"
         self.particles = ParticleSet.at_pose(
@@ -153,7 +154,7 @@ class FastSLAM:
             p.poses = path[-1].copy()
             self.prior_mean = p.poses
             return path
-        path = propagate(p.poses, odometry, dt, self.odometry_cov, self.rng)
+        path = propagate(p.poses, odometry, dt, self.odometry_cov, self.rng, self._odometry_chol)
         if self.track_prior:
             prior_path = propagate_block(self.prior_mean, odometry, dt)
             self._grow_pose_covs(self.prior_mean, prior_path, odometry, dt)
@@ -229,8 +230,9 @@ class FastSLAM:
         for stage in self.weight_stages:
             stage(self, epoch)
         neff = effective_sample_size(p.log_weights)
-        resampled = should_resample(
-            p.log_weights, self.config.resample_policy, self.config.resample_threshold
+        policy = self.config.resample_policy
+        resampled = policy == "always" or (
+            policy == "ess" and neff < self.config.resample_threshold * p.size
         )
         if resampled:
             idx = self._resample(p.log_weights, self.rng)

@@ -84,6 +84,10 @@ def split_epochs(obs_step, obs_id):
     epochs = []
     if len(obs_step) == 0:
         return epochs
+    if obs_step[0] == obs_step[-1]:
+        known = obs_id[obs_id >= 0].tolist()
+        if len(set(known)) == len(known):
+            return [(int(obs_step[0]), np.arange(len(obs_step)))]
     bounds = np.flatnonzero(np.diff(obs_step)) + 1
     for rows in np.split(np.arange(len(obs_step)), bounds):
         ids = obs_id[rows]

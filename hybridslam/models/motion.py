@@ -72,15 +72,17 @@ def propagate_block(poses, odometry, dt, noise=None):
     return out
 
 
-def propagate(poses, odometry, dt, odometry_cov, rng):
+def propagate(poses, odometry, dt, odometry_cov, rng, chol=None):
     """Sample the motion model over a block: ``(B, M, 3)`` poses after each step.
 
     Noise is drawn as one ``(B, M, 2)`` array, which consumes the generator exactly as ``B``
     single-step draws of ``(M, 2)`` do, so block and step-by-step runs agree bit for bit.
+    ``chol`` is the Cholesky factor of ``odometry_cov`` where the caller keeps it.
     """
     m = poses.shape[0]
     b = odometry.shape[0]
-    chol = np.linalg.cholesky(odometry_cov)
+    if chol is None:
+        chol = np.linalg.cholesky(odometry_cov)
     noise = rng.standard_normal((b, m, 2)) @ chol.T
     return propagate_block(poses, odometry, dt, noise)
 
