@@ -1,0 +1,90 @@
+"""Small validators shared by the testbed's config dataclasses.
+
+Every config is a plain frozen dataclass, so that the Hydra app can build one with
+``RobotConfig(**cfg.robot)`` or :func:`from_mapping`; the dataclass checks its own ranges in
+``__post_init__`` and raises :class:`~hybridslam.errors.ConfigError` naming the key, the value
+and the unit.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+
+from hybridslam.errors import ConfigError
+
+
+def check_number(owner: str, key: str, value, *, lo=None, hi=None, lo_open=False, unit=""):
+    """Return ``value`` as a float in ``[lo, hi]`` (``(lo, hi]`` if ``lo_open``), else raise."""
+    unit_s = f" [{unit}]" if unit else ""
+    if isinstance(value, bool):
+        raise ConfigError(f"{owner}.{key} must be a number{unit_s}, got {value!r}")
+    try:
+        x = float(value)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"{owner}.{key} must be a number{unit_s}, got {value!r}") from err
+    if not math.isfinite(x):
+        raise ConfigError(f"{owner}.{key} must be finite{unit_s}, got {value!r}")
+    if lo is not None and (x <= lo if lo_open else x < lo):
+        op = ">" if lo_open else ">="
+        raise ConfigError(f"{owner}.{key} must be {op} {lo}{unit_s}, got {value!r}")
+    if hi is not None and x > hi:
+        raise ConfigError(f"{owner}.{key} must be <= {hi}{unit_s}, got {value!r}")
+    return x
+
+
+def check_int(owner: str, key: str, value, *, lo=None, hi=None):
+    """Return ``value`` as an int in ``[lo, hi]``; floats like ``4.0`` are accepted."""
+    if isinstance(value, bool):
+        raise ConfigError(f"{owner}.{key} must be an integer, got {value!r}")
+    try:
+        x = float(value)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"{owner}.{key} must be an integer, got {value!r}") from err
+    if not math.isfinite(x) or x != round(x):
+        raise ConfigError(f"{owner}.{key} must be an integer, got {value!r}")
+    n = int(round(x))
+    if lo is not None and n < lo:
+        raise ConfigError(f"{owner}.{key} must be >= {lo}, got {value!r}")
+    if hi is not None and n > hi:
+        raise ConfigError(f"{owner}.{key} must be <= {hi}, got {value!r}")
+    return n
+
+
+def check_choice(owner: str, key: str, value, choices):
+    """Return ``value`` if it is one of ``choices``, else raise listing them."""
+    if value not in choices:
+        raise ConfigError(
+            f"{owner}.{key} must be one of {', '.join(map(repr, choices))}, got {value!r}"
+        )
+    return value
+
+
+def set_fields(obj, **values) -> None:
+    """Store normalised values on a frozen dataclass from its ``__post_init__``."""
+    for key, value in values.items():
+        object.__setattr__(obj, key, value)
+
+
+def from_mapping(cls, mapping: Mapping | None, source: str = ""):
+    """Build the dataclass ``cls`` from a mapping (a dict or an OmegaConf ``DictConfig``).
+
+    Unknown keys raise :class:`ConfigError` naming the key, the source and the valid keys, so a
+    typo in a YAML file never silently falls back to a default.
+    """
+    mapping = {} if mapping is None else dict(mapping)
+    names = [f.name for f in dataclasses.fields(cls)]
+    unknown = sorted(set(mapping) - set(names))
+    if unknown:
+        where = f" in {source}" if source else ""
+        raise ConfigError(
+            f"unknown {cls.__name__} key(s) {', '.join(map(repr, unknown))}{where}; "
+            f"valid keys: {', '.join(names)}"
+        )
+    try:
+        return cls(**mapping)
+    except ConfigError as err:
+        if source:
+            raise ConfigError(f"{source}: {err}") from err
+        raise
