@@ -237,6 +237,7 @@ def simulate(
                 if estimator is not None:
                     estimator.predict(row, dt)
                 t4 = time.perf_counter()
+                timers["estimator"] += t4 - t3
                 if (k + 1) % every == 0:
                     ranges, bearings, ids = scan(w, pose, sensor, noise.range_std,
                                                  noise.bearing_std, sensor_rng)
@@ -248,7 +249,7 @@ def simulate(
                     t5 = time.perf_counter()
                     timers["sensing"] += t5 - t4
                     if estimator is not None and ids.size:
-                        estimator.update(ranges, bearings, shown)
+                        estimator.update(ranges.copy(), bearings.copy(), shown.copy())
                     t4 = t5
                 if estimator is not None:
                     if sim.steer_by == "estimate":
