@@ -1,0 +1,51 @@
+# hybridslam-run: simulate a world with the pybullet robot (or replay an episode) and run one
+# SLAM variant over it. Types come from the `app_schema` structured config
+# (testbed/app_config.py); ranges are checked when the run starts. See docs/app.md.
+defaults:
+  - app_schema
+  - world: webmap
+  - robot: default
+  - sensor: default
+  - noise: default
+  - sim: default
+  - variant: fastslam1
+  - _self_
+
+# Root of the simulation's noise streams; also the filter's seed.
+seed: 0
+# Path of an episode (.npz) to replay instead of simulating (world, robot, sensor and sim are
+# then unused). The estimator assumes the episode's recorded noise unless `noise` is overridden
+# on the command line.
+episode: null
+# Progress bar on stderr: null = only when stderr is a terminal.
+progress: null
+# Write map.png and errors.png.
+plots: true
+
+# Waypoint follower (testbed/controller.py).
+controller:
+  speed: 3.0            # [m/s]
+  at_waypoint: 1.0      # [m]
+  heading_gain: 2.0     # [1/s]
+  max_turn_rate: 0.5    # [rad/s]
+  max_accel: 1.0        # [m/s^2]
+  max_turn_accel: 2.0   # [rad/s^2]
+
+hydra:
+  run:
+    # microseconds, so that two runs started in the same second never share a directory
+    dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+  sweep:
+    dir: multirun/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
+    subdir: ${hydra.job.num}
+  job:
+    name: hybridslam-run
+    chdir: false
+  help:
+    app_name: hybridslam-run
+    header: |
+      hybridslam-run: simulate a world with the pybullet robot (or replay a recorded episode)
+      and run one SLAM variant over it; results go to the Hydra output directory.
+      Examples: world=simple variant=fastslam2 variant.particles=20 seed=3
+                episode=outputs/DATE/TIME/episode.npz     sim.steer_by=estimate
+                -m seed=0,1,2                             (docs/app.md has the rest)
