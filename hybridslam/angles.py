@@ -18,7 +18,13 @@ def wrap_angle(angle):
     -------
     ndarray or float [rad], same shape as ``angle``.
     """
-    return (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+    out = (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+    # rounding sends angles a few ulps below -pi to +pi: fold them back into [-pi, pi)
+    if out.ndim:
+        out[out >= np.pi] = -np.pi
+    elif out >= np.pi:
+        out = np.float64(-np.pi)
+    return out
 
 
 def circular_mean(angles, weights, axis=-1):

@@ -10,6 +10,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .errors import ConfigError
+from .resampling import RESAMPLERS
 
 PROPOSALS = ("fastslam1", "fastslam2")
 RESAMPLE_POLICIES = ("ess", "always", "never")
@@ -73,6 +74,7 @@ class FilterConfig:
 
     def __post_init__(self):
         _choice("proposal", self.proposal, PROPOSALS)
+        _choice("resampler", self.resampler, tuple(RESAMPLERS))
         _choice("resample_policy", self.resample_policy, RESAMPLE_POLICIES)
         _choice("map_estimate", self.map_estimate, MAP_ESTIMATES)
         _choice("association", self.association, ASSOCIATIONS)

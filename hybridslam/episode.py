@@ -249,7 +249,11 @@ def load_episode(path: str | os.PathLike) -> Episode:
     """Read and validate an episode file; errors name the file and the field."""
     path = os.fspath(path)
     try:
-        with np.load(path, allow_pickle=False) as data:
+        data = np.load(path, allow_pickle=False)
+        if not isinstance(data, np.lib.npyio.NpzFile):
+            # a single .npy array loads as an ndarray, which has no fields
+            raise EpisodeError(f"episode file '{path}' holds one array, not an .npz archive")
+        with data:
             contents = {name: data[name] for name in data.files}
     except FileNotFoundError as err:
         raise EpisodeError(f"episode file '{path}' does not exist") from err
