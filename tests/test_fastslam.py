@@ -1,11 +1,12 @@
 """Landmark EKFs, the particle set, and FastSLAM 1.0/2.0 on the synthetic scenario.
 
-Scenario facts these tests rest on (measured while writing them, see the report in
-``docs/architecture.md``): on ``square_world(60, 80)`` with one loop (2604 steps) dead
-reckoning drifts 0.7-4 m RMSE while FastSLAM with 100 particles stays at 0.1-0.3 m; with a
-single particle FastSLAM 1.0 is no better than dead reckoning and FastSLAM 2.0 still localises.
-At 100 particles the two proposals are within noise of each other on this dense map (16 seeds:
-FS1 0.16 m, FS2 0.20 m mean), so no test orders them there.
+Scenario facts these tests rest on (measured while writing them): on ``square_world(60, 80)``
+with one loop (2604 steps) dead reckoning drifts 0.7-4 m RMSE while FastSLAM with 100 particles
+stays at 0.1-0.3 m; with a single particle FastSLAM 1.0 is no better than dead reckoning and
+FastSLAM 2.0 still localises. At 100 particles FastSLAM 2.0 is *not* better than 1.0 on this
+dense map (16 seeds: FS1 0.16 m, FS2 0.20 m, paired difference 0.05 +- 0.02 m s.e.; at 1000
+particles, 6 seeds: 0.171 vs 0.174 m), so no test orders them there; the FS2 step itself is
+checked against an exact posterior in ``test_one_epoch_matches_the_exact_posterior``.
 """
 
 from __future__ import annotations
@@ -89,6 +90,26 @@ def test_ekf_update_is_symmetric_pd_and_matches_the_standard_form():
             np.testing.assert_allclose(S_new[a, b], (np.eye(2) - K @ H) @ S[a, b],
                                        rtol=1e-7, atol=1e-12)
             assert np.trace(S_new[a, b]) < np.trace(S[a, b])
+
+
+@pytest.mark.parametrize("obs_std", [(0.1, np.deg2rad(1.0)), (1e-4, 0.1), (0.1, 1e-4)])
+def test_ekf_stays_pd_when_one_landmark_is_seen_thousands_of_times(obs_std):
+    # a standing robot: the covariance becomes very thin along one direction
+    R = np.diag(np.square(obs_std))
+    rng = np.random.default_rng(7)
+    pose = np.array([[0.0, 0.0, 0.3]])
+    truth = np.array([50.0, 20.0])
+    mu, S = np.zeros((1, 1, 2)), np.broadcast_to(np.eye(2), (1, 1, 2, 2)).copy()
+    known = np.zeros((1, 1), dtype=bool)
+    for _ in range(3000):
+        z = _rb(pose[0], truth) + rng.standard_normal(2) * np.asarray(obs_std)
+        _, mu, S = ekf_update(pose, z[None], mu, S, known, R)
+        known[:] = True
+        assert np.linalg.eigvalsh(S[0, 0])[0] > 0
+        assert S[0, 0, 0, 1] == S[0, 0, 1, 0]
+    if obs_std[1] < 0.05:  # (a 0.1 rad bearing at 54 m is beyond the EKF's linear range)
+        err = mu[0, 0] - truth
+        assert err @ np.linalg.solve(S[0, 0], err) < 13.8
 
 
 def test_ekf_update_mean_and_loglik_against_plain_formulas():
