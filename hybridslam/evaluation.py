@@ -54,11 +54,13 @@ def evaluate(result, episode: Episode) -> dict:
             np.hypot(*(result.pose_mean[-1, :2] - truth[-1, :2]))
         )
         nees = pose_nees(result.pose_mean, result.pose_cov, truth)
-        out["nees_pose_mean"] = float(np.nanmean(nees))
-        out["nees_pose_median"] = float(np.nanmedian(nees))
-        out["nees_position_median"] = float(
-            np.nanmedian(position_nees(result.pose_mean, result.pose_cov, truth))
-        )
+        # an estimator without covariances (NaN) leaves NEES undefined (None)
+        if np.any(np.isfinite(nees)):
+            out["nees_pose_mean"] = float(np.nanmean(nees))
+            out["nees_pose_median"] = float(np.nanmedian(nees))
+            out["nees_position_median"] = float(
+                np.nanmedian(position_nees(result.pose_mean, result.pose_cov, truth))
+            )
     if episode.landmarks is not None and len(result.landmark_ids):
         if np.all(np.isin(result.landmark_ids, episode.landmark_ids)) and not result.extras.get(
             "ids_are_slots", False

@@ -72,6 +72,11 @@ class Epoch:
     prior_mean: np.ndarray  # (M, 3) motion-prior mean of x_t given x_t-1, u_t
     prior_cov: np.ndarray  # (M, 3, 3)
     log_weights_before: np.ndarray  # (M,) weights entering the epoch
+    # unknown association: (M, J) which observations update (or start) a landmark, None = all;
+    # ``known`` is already False where not used
+    used: np.ndarray | None = None
+    # unknown association: (M,) log weight of the new and ignored observations
+    association_log_weight: np.ndarray | None = None
 
     def take(self, idx) -> Epoch:
         return Epoch(
@@ -83,6 +88,10 @@ class Epoch:
             self.prior_mean[idx],
             self.prior_cov[idx],
             self.log_weights_before[idx],
+            used=None if self.used is None else self.used[idx],
+            association_log_weight=(
+                None if self.association_log_weight is None else self.association_log_weight[idx]
+            ),
         )
 
 
@@ -125,6 +134,8 @@ class FastSLAM:
         self.path_pose_covs = None
         self.slot_of_id: dict[int, int] = {}
         self.slot_ids = np.zeros(0, dtype=np.int64)
+        # unknown association (hybridslam.association.UnknownAssociation), made on first use
+        self.associator = None
         self.resample_count = 0
         # per-run records of stages (weights before/after a stage, acceptance rates, ...)
         self.extras: dict = {}
@@ -208,19 +219,37 @@ class FastSLAM:
         slots = np.broadcast_to(self.slots_for_ids(ids), (self.particles.size, len(ids)))
         return self.update_slots(z, slots)
 
-    def update_slots(self, z, slots) -> EpochReport:
-        """Process one epoch whose observation j is landmark slot ``slots[m, j]`` of particle m."""
+    def update_unknown(self, z) -> EpochReport:
+        """Process one scan with unknown association: every particle associates on its own
+        (:mod:`hybridslam.association`, options from ``config.association_options``)."""
+        if self.associator is None:
+            from .association import UnknownAssociation, association_options
+
+            self.associator = UnknownAssociation(
+                association_options(self.config.association_options)
+            )
+        return self.associator.update(self, np.asarray(z, dtype=float).reshape(-1, 2))
+
+    def update_slots(self, z, slots, used=None, association_log_weight=None) -> EpochReport:
+        """Process one epoch whose observation j is landmark slot ``slots[m, j]`` of particle m.
+
+        ``used`` (M, J) bool masks the observations a particle ignores (their slot is arbitrary);
+        ``association_log_weight`` (M,) is added with the likelihood (see :meth:`commit`).
+        """
         p = self.particles
         rows = np.arange(p.size)[:, None]
+        known = p.known[rows, slots]
         epoch = Epoch(
             z=z,
             slots=np.array(slots),
             mu=p.means[rows, slots],
             S=p.covs[rows, slots],
-            known=p.known[rows, slots],
+            known=known if used is None else known & used,
             prior_mean=self.prior_mean,
             prior_cov=p.pose_covs if p.pose_covs is not None else np.zeros((p.size, 3, 3)),
             log_weights_before=p.log_weights.copy(),
+            used=None if used is None else np.array(used, dtype=bool),
+            association_log_weight=association_log_weight,
         )
         if self.config.proposal == "fastslam2":
             p.log_weights = p.log_weights + self._sample_refined_proposal(epoch)
@@ -252,7 +281,7 @@ class FastSLAM:
     def commit(self, epoch: Epoch, mask=None, extra_log_weight=None, reweight=True) -> None:
         """Update the observed landmarks of the particles in ``mask`` from the epoch's snapshot
         at their current poses and, with ``reweight``, add the measurement log likelihood (and
-        ``extra_log_weight``) to their log weights.
+        ``extra_log_weight``, and the epoch's ``association_log_weight``) to their log weights.
 
         Called once by :meth:`update`; again by a stage for the particles it moved, after it
         set their weights to what they should be before this epoch's likelihood (typically
@@ -267,12 +296,22 @@ class FastSLAM:
         )
         rows = np.arange(p.size)[sel][:, None]
         slots = epoch.slots[sel]
-        p.means[rows, slots] = mu
-        p.covs[rows, slots] = S
-        p.known[rows, slots] = True
+        if epoch.used is None:
+            p.means[rows, slots] = mu
+            p.covs[rows, slots] = S
+            p.known[rows, slots] = True
+        else:
+            # ignored observations share arbitrary slots: write only the used ones
+            r, c = np.nonzero(epoch.used[sel])
+            target = (rows[r, 0], slots[r, c])
+            p.means[target] = mu[r, c]
+            p.covs[target] = S[r, c]
+            p.known[target] = True
         if not reweight:
             return
         p.log_weights[sel] = p.log_weights[sel] + loglik
+        if epoch.association_log_weight is not None:
+            p.log_weights[sel] = p.log_weights[sel] + epoch.association_log_weight[sel]
         if extra_log_weight is not None:
             p.log_weights[sel] = p.log_weights[sel] + extra_log_weight
 

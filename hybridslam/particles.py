@@ -26,6 +26,10 @@ class ParticleSet:
     ancestors : (M,) int, index of the initial particle each particle descends from
     pose_covs : (M, 3, 3) or None, the Gaussian pose uncertainty a particle carries between
         samples (FastSLAM 2.0 proposal, and the motion prior of corrected GA/PSO moves)
+    hits, misses : (M, N) int or None, per slot the sightings and the expected but missed
+        sightings of a tentative landmark (unknown association, :mod:`hybridslam.association`)
+    lineage : (M,) int or None, index at the start of the current scan of the particle each
+        particle descends from (unknown association traces the best particle's associations)
     """
 
     poses: np.ndarray
@@ -35,6 +39,9 @@ class ParticleSet:
     known: np.ndarray
     ancestors: np.ndarray
     pose_covs: np.ndarray | None = None
+    hits: np.ndarray | None = None
+    misses: np.ndarray | None = None
+    lineage: np.ndarray | None = None
 
     @classmethod
     def at_pose(cls, pose, n_particles: int, capacity: int = 8, pose_cov=None) -> ParticleSet:
@@ -70,7 +77,10 @@ class ParticleSet:
             covs=self.covs[idx],
             known=self.known[idx],
             ancestors=self.ancestors[idx],
-            pose_covs=None if self.pose_covs is None else self.pose_covs[idx],
+            pose_covs=_take_optional(self.pose_covs, idx),
+            hits=_take_optional(self.hits, idx),
+            misses=_take_optional(self.misses, idx),
+            lineage=_take_optional(self.lineage, idx),
         )
 
     def ensure_capacity(self, n_slots: int) -> None:
@@ -87,9 +97,28 @@ class ParticleSet:
         known = np.zeros((m, new), dtype=bool)
         known[:, :cap] = self.known
         self.means, self.covs, self.known = means, covs, known
+        for name in ("hits", "misses"):
+            old = getattr(self, name)
+            if old is not None:
+                grown = np.zeros((m, new), dtype=old.dtype)
+                grown[:, :cap] = old
+                setattr(self, name, grown)
+
+    def ensure_association_arrays(self) -> None:
+        """Create the per-slot counters of unknown association (zeros) if absent."""
+        if self.hits is None:
+            self.hits = np.zeros(self.known.shape, dtype=np.int64)
+        if self.misses is None:
+            self.misses = np.zeros(self.known.shape, dtype=np.int64)
+        if self.lineage is None:
+            self.lineage = np.arange(self.size)
 
     def weights(self) -> np.ndarray:
         """Normalised linear weights (M,)."""
         lw = self.log_weights - np.max(self.log_weights)
         w = np.exp(lw)
         return w / np.sum(w)
+
+
+def _take_optional(array, idx):
+    return None if array is None else array[idx]

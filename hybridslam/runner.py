@@ -130,6 +130,9 @@ class OnlineRun:
         )
         self._means, self._covs, self._best = [], [], []
         self._epoch_step, self._neff, self._anc, self._res = [], [], [], []
+        # unknown association: the episode rows of each scan, to score the association
+        self._scan_rows: list[np.ndarray] = []
+        self._n_obs = 0
         self.filter_wall_s = 0.0
 
     def _record_block(self, path):
@@ -161,7 +164,15 @@ class OnlineRun:
         """Process the observations (J, 2), (J,) taken after control step ``step``."""
         t0 = time.perf_counter()
         f = self.filter
-        for _, rows in split_epochs(np.full(len(ids), step), np.asarray(ids)):
+        ids = np.asarray(ids)
+        if self.config.association == "known":
+            epochs = split_epochs(np.full(len(ids), step), ids)
+        else:
+            # the ids are not used at all: one scan, whatever they say
+            epochs = [(step, np.arange(len(ids)))]
+            self._scan_rows.append(self._n_obs + np.arange(len(ids)))
+        self._n_obs += len(ids)
+        for _, rows in epochs:
             if self.config.association == "known":
                 rep = f.update(z[rows], ids[rows])
             else:
@@ -182,15 +193,33 @@ class OnlineRun:
         """The latest weighted mean pose (3,)."""
         return self._means[-1][-1].copy()
 
-    def finish(self, total_wall_s: float = 0.0) -> RunResult:
+    def finish(self, total_wall_s: float = 0.0, obs_true_id=None) -> RunResult:
+        """The run's :class:`RunResult`. With unknown association the map is the best
+        particle's confirmed landmarks (slot numbers as ids, ``extras['ids_are_slots']``) and,
+        given the true id of every observation passed to :meth:`observe` (J_total,),
+        ``extras`` also scores the association (``association_error_rate`` etc., see
+        ``docs/baselines.md``)."""
         f = self.filter
         t0 = time.perf_counter()
         w = f.particles.weights()
+        unknown = self.config.association == "unknown"
+        known = f.particles.known
+        if unknown and f.associator is not None:
+            known = f.associator.reported(f.particles)  # tentative landmarks are not reported
         slots, lm_mean, lm_cov = map_estimate(
-            f.particles.means, f.particles.covs, f.particles.known, w, self.config.map_estimate
+            f.particles.means, f.particles.covs, known, w,
+            "best" if unknown else self.config.map_estimate,
         )
-        ids = f.slot_ids[slots] if self.config.association == "known" else slots
+        ids = slots if unknown else f.slot_ids[slots]
         self.filter_wall_s += time.perf_counter() - t0
+        extras = getattr(f, "extras", {})
+        if unknown:
+            extras["ids_are_slots"] = True
+            if obs_true_id is not None and f.associator is not None:
+                best = int(np.argmax(w))
+                extras.update(f.associator.statistics(
+                    best, self._scan_rows, np.asarray(obs_true_id), known[best]
+                ))
         cat = (lambda xs, shape: np.concatenate(xs) if xs else np.zeros(shape))
         return RunResult(
             variant=self.config.name,
@@ -208,7 +237,7 @@ class OnlineRun:
             particles=self.config.particles,
             filter_wall_s=self.filter_wall_s,
             total_wall_s=total_wall_s,
-            extras=getattr(f, "extras", {}),
+            extras=extras,
         )
 
 
@@ -234,4 +263,4 @@ def run_filter(episode: Episode, config: FilterConfig, seed: int = 0) -> RunResu
         run.observe(k, z[lo:hi], ids[lo:hi])
     if next_step < episode.n_steps:
         run.advance(episode.odometry[next_step:], episode.control_dt[next_step:])
-    return run.finish(total_wall_s=time.perf_counter() - t_start)
+    return run.finish(total_wall_s=time.perf_counter() - t_start, obs_true_id=episode.obs_true_id)

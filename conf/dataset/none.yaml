@@ -1,0 +1,2 @@
+# No recorded dataset: the run simulates a world (or replays `episode`).
+name: none

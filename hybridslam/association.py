@@ -1,0 +1,355 @@
+"""Unknown data association: per-particle maximum likelihood with gates and tentative landmarks.
+
+Every particle decides on its own which landmark of its map each observation of a scan is
+(Montemerlo et al., FastSLAM 2.0, IJCAI 2003, section 4; Probabilistic Robotics table 13.2).
+For particle m, observation j and mapped landmark n::
+
+    nu    = z_j - h(x_m, mu_mn)                      (bearing wrapped)
+    S_z   = H_m S_mn H_m^T [+ H_x P_m H_x^T] + R     (pose term where the particle carries P_m)
+    d2    = nu^T S_z^-1 nu                            squared Mahalanobis distance
+    ll    = log N(nu; 0, S_z)
+
+The rules, with thresholds from chi-square with 2 degrees of freedom:
+
+* **gate**: a pair is a candidate when ``d2 <= chi2.ppf(gate_probability, 2)``;
+* **one observation per landmark per scan**: candidates are taken greedily by likelihood,
+  each taken pair removing its observation and its landmark (vectorised over particles);
+* **new landmark**: an observation left unassigned whose least ``d2`` over all mapped landmarks
+  exceeds ``chi2.ppf(new_landmark_probability, 2)`` starts a landmark in a free slot;
+* **ignored**: an unassigned observation between the two thresholds (or losing a conflict)
+  neither updates nor starts a landmark;
+* **weights**: an assigned observation contributes ``ll``; a new or ignored one contributes
+  ``log p_new = -d2_new / 2 - log(2 pi) - log det(R) / 2``, the density of an observation
+  right at the new-landmark threshold (the ``p0`` of Montemerlo et al.), so a particle that
+  cannot explain an observation pays for it;
+* **tentative landmarks**: a landmark seen fewer than ``confirm_hits`` times is tentative;
+  each scan in which a tentative landmark is in view (predicted range within ``sensor_range``,
+  bearing within half of ``sensor_fov``) but not assigned counts a miss, and ``max_misses``
+  misses remove it. Confirmed landmarks are never removed, and only they are reported in the
+  map estimate. Without configured sensor limits the largest range and |bearing| observed so
+  far stand in for them.
+
+:class:`UnknownAssociation` applies the rules to a :class:`~hybridslam.fastslam.FastSLAM` and
+keeps what the best particle's lineage needs to score the association against the truth
+(:meth:`UnknownAssociation.statistics`, defined in ``docs/baselines.md``).
+"""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Mapping
+from dataclasses import dataclass, fields
+
+import numpy as np
+from scipy.stats import chi2
+
+from .errors import ConfigError
+from .gaussian import det2, log_gaussian_2d, mahalanobis2_2d, sandwich
+from .models.observation import innovation, observation_jacobians, predict_observation
+
+__all__ = [
+    "AssociationOptions",
+    "UnknownAssociation",
+    "allocate_slots",
+    "association_options",
+    "compatibility",
+    "greedy_assign",
+    "in_view",
+    "new_landmark_log_likelihood",
+]
+
+
+@dataclass(frozen=True)
+class AssociationOptions:
+    """Options of unknown association (``FilterConfig.association_options``).
+
+    Attributes
+    ----------
+    gate_probability : chi-square (2 DoF) probability of the association gate, in (0, 1)
+    new_landmark_probability : probability of the new-landmark threshold, >= gate_probability
+    confirm_hits : sightings after which a landmark is permanent, >= 1
+    max_misses : expected but missed sightings that remove a tentative landmark, >= 1
+    prune : remove tentative landmarks at all
+    sensor_range : [m] or None (the largest range observed so far)
+    sensor_fov : full field of view [rad] or None (twice the largest |bearing| so far)
+    """
+
+    gate_probability: float = 0.99
+    new_landmark_probability: float = 0.9999
+    confirm_hits: int = 2
+    max_misses: int = 5
+    prune: bool = True
+    sensor_range: float | None = None
+    sensor_fov: float | None = None
+
+    def __post_init__(self):
+        gp, npb = float(self.gate_probability), float(self.new_landmark_probability)
+        if not 0.0 < gp < 1.0:
+            raise ConfigError(f"association_options.gate_probability must lie in (0, 1), got {gp}")
+        if not gp <= npb < 1.0:
+            raise ConfigError(
+                "association_options.new_landmark_probability must lie in "
+                f"[gate_probability={gp}, 1), got {npb}"
+            )
+        for name in ("confirm_hits", "max_misses"):
+            value = getattr(self, name)
+            if isinstance(value, bool) or int(value) != value or value < 1:
+                raise ConfigError(
+                    f"association_options.{name} must be an integer >= 1, got {value!r}"
+                )
+        for name, unit in (("sensor_range", "m"), ("sensor_fov", "rad")):
+            value = getattr(self, name)
+            if value is not None and not (np.isfinite(value) and value > 0):
+                raise ConfigError(f"association_options.{name} must be > 0 [{unit}] or None, "
+                                  f"got {value!r}")
+
+    @property
+    def gate_d2(self) -> float:
+        return float(chi2.ppf(self.gate_probability, 2))
+
+    @property
+    def new_landmark_d2(self) -> float:
+        return float(chi2.ppf(self.new_landmark_probability, 2))
+
+
+def association_options(mapping: Mapping | None, where: str = "association_options"):
+    """Build :class:`AssociationOptions` from a mapping; unknown keys name themselves."""
+    spec = dict(mapping or {})
+    names = {f.name for f in fields(AssociationOptions)}
+    unknown = set(spec) - names
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown key(s) {', '.join(sorted(unknown))}; known keys are "
+            f"{', '.join(sorted(names))}"
+        )
+    return AssociationOptions(**spec)
+
+
+# --- pure functions -------------------------------------------------------------------------
+def compatibility(poses, z, means, covs, known, observation_cov, pose_covs=None):
+    """Squared Mahalanobis distances and log likelihoods of every (particle, obs, landmark).
+
+    Parameters
+    ----------
+    poses : (M, 3) [m, m, rad]; z : (J, 2) [m, rad]
+    means, covs, known : (M, N, 2), (M, N, 2, 2), (M, N) the particles' maps
+    observation_cov : (2, 2) [m^2, rad^2]
+    pose_covs : (M, 3, 3) or None, pose uncertainty added to the innovation covariance
+
+    Returns
+    -------
+    d2 : (M, J, N), ``inf`` where the slot is not known; loglik : (M, J, N), ``-inf`` there.
+    """
+    x = poses[:, None, :]  # (M, 1, 3)
+    # unknown slots hold arbitrary means (possibly at the pose itself): masked below
+    with np.errstate(divide="ignore", invalid="ignore"):
+        z_pred = predict_observation(x, means)  # (M, N, 2)
+        Hx, Hm = observation_jacobians(x, means)
+        S_z = sandwich(Hm, covs) + observation_cov
+        if pose_covs is not None:
+            S_z = S_z + sandwich(Hx, pose_covs[:, None])
+        nu = innovation(z[None, :, None, :], z_pred[:, None])  # (M, J, N, 2)
+        d2 = mahalanobis2_2d(nu, S_z[:, None])
+        ll = log_gaussian_2d(nu, S_z[:, None])
+    ok = known[:, None, :] & np.isfinite(d2)
+    return np.where(ok, d2, np.inf), np.where(ok, ll, -np.inf)
+
+
+def greedy_assign(loglik, gated) -> np.ndarray:
+    """Per particle, take gated (observation, landmark) pairs by decreasing likelihood, each
+    taken pair removing its observation and its landmark.
+
+    Parameters
+    ----------
+    loglik : (M, J, N); gated : (M, J, N) bool
+
+    Returns
+    -------
+    (M, J) int64 landmark slot of each observation, -1 where none was assigned.
+    """
+    m, j, n = loglik.shape
+    out = np.full((m, j), -1, dtype=np.int64)
+    if j == 0 or n == 0:
+        return out
+    score = np.where(gated, loglik, -np.inf)
+    rows = np.arange(m)
+    for _ in range(min(j, n)):
+        k = np.argmax(score.reshape(m, j * n), axis=1)
+        jj, nn = np.divmod(k, n)
+        ok = np.isfinite(score[rows, jj, nn])
+        if not ok.any():
+            break
+        r, jj, nn = rows[ok], jj[ok], nn[ok]
+        out[r, jj] = nn
+        score[r, jj, :] = -np.inf
+        score[r, :, nn] = -np.inf
+    return out
+
+
+def allocate_slots(known, new) -> np.ndarray:
+    """The lowest free slots of each particle for its new observations.
+
+    Parameters
+    ----------
+    known : (M, N) bool; new : (M, J) bool, with ``new.sum(1) <= (~known).sum(1)``
+
+    Returns
+    -------
+    (M, J) int64 slots where ``new``, 0 elsewhere.
+    """
+    m, n = known.shape
+    if n and np.any(new.sum(axis=1) > (~known).sum(axis=1)):
+        raise ConfigError("allocate_slots: not enough free slots; grow the particle set first")
+    free_first = np.argsort(known, axis=1, kind="stable")  # free slots first, by index
+    rank = np.cumsum(new, axis=1) - 1
+    rows = np.arange(m)[:, None]
+    slots = free_first[rows, np.clip(rank, 0, max(n - 1, 0))] if n else np.zeros_like(rank)
+    return np.where(new, slots, 0).astype(np.int64)
+
+
+def in_view(poses, means, known, sensor_range, half_fov) -> np.ndarray:
+    """(M, N) bool: known landmarks whose predicted range is within ``sensor_range`` [m] and
+    |bearing| within ``half_fov`` [rad] from ``poses`` (M, 3)."""
+    with np.errstate(invalid="ignore"):
+        z_pred = predict_observation(poses[:, None, :], means)
+    return known & (z_pred[..., 0] <= sensor_range) & (np.abs(z_pred[..., 1]) <= half_fov)
+
+
+def new_landmark_log_likelihood(observation_cov, new_landmark_d2: float) -> float:
+    """``log N`` of an observation at squared Mahalanobis distance ``new_landmark_d2`` under
+    ``observation_cov`` (2, 2): the weight of a new or ignored observation."""
+    return float(-0.5 * new_landmark_d2 - np.log(2.0 * np.pi)
+                 - 0.5 * np.log(det2(np.asarray(observation_cov, dtype=float))))
+
+
+# --- the filter's side ----------------------------------------------------------------------
+class UnknownAssociation:
+    """Unknown association for a FastSLAM filter (any proposal, with or without stages).
+
+    Keeps, per scan, every particle's slot of each observation and the lineage that maps the
+    particles after the scan to those at its start, so that the association of the final best
+    particle can be scored against the truth.
+    """
+
+    def __init__(self, options: AssociationOptions):
+        self.options = options
+        self.max_range = 0.0
+        self.max_abs_bearing = 0.0
+        # per scan: (slots (M, J), used (M, J), new (M, J), lineage (M,) after the scan)
+        self.records: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]] = []
+        self.counts = Counter()
+
+    def _limits(self, z):
+        if len(z):
+            self.max_range = max(self.max_range, float(np.max(z[:, 0])))
+            self.max_abs_bearing = max(self.max_abs_bearing, float(np.max(np.abs(z[:, 1]))))
+        o = self.options
+        rng = o.sensor_range if o.sensor_range is not None else self.max_range
+        half = 0.5 * o.sensor_fov if o.sensor_fov is not None else self.max_abs_bearing
+        return rng, half
+
+    def update(self, filt, z):
+        """Associate the scan ``z`` (J, 2) for every particle of ``filt`` and update it.
+
+        Returns the filter's :class:`~hybridslam.fastslam.EpochReport`.
+        """
+        o = self.options
+        p = filt.particles
+        p.ensure_association_arrays()
+        m = p.size
+        rows = np.arange(m)
+        pose_covs = p.pose_covs if filt.config.proposal == "fastslam2" else None
+        d2, ll = compatibility(p.poses, z, p.means, p.covs, p.known, filt.observation_cov,
+                               pose_covs)
+        assigned = greedy_assign(ll, d2 <= o.gate_d2)
+        least = d2.min(axis=2) if d2.shape[2] else np.full(assigned.shape, np.inf)
+        new = (assigned < 0) & (least > o.new_landmark_d2)
+        ignored = (assigned < 0) & ~new
+
+        sensor_range, half_fov = self._limits(z)
+        if o.prune and p.capacity:
+            seen = np.zeros(p.known.shape, dtype=bool)
+            r, c = np.nonzero(assigned >= 0)
+            seen[r, assigned[r, c]] = True
+            tentative = p.known & (p.hits < o.confirm_hits)
+            view = in_view(p.poses, p.means, p.known, sensor_range, half_fov)
+            p.misses = p.misses + (tentative & view & ~seen)
+            drop = tentative & (p.misses >= o.max_misses)
+            p.known = p.known & ~drop
+            p.hits = np.where(drop, 0, p.hits)
+            p.misses = np.where(drop, 0, p.misses)
+            self.counts["pruned"] += int(drop.sum())
+
+        p.ensure_capacity(int(np.max(p.known.sum(axis=1) + new.sum(axis=1), initial=0)))
+        slots = np.where(assigned >= 0, assigned, allocate_slots(p.known, new))
+        used = ~ignored
+        r, c = np.nonzero(used)
+        p.hits[r, slots[r, c]] += 1
+        p.misses[r, slots[r, c]] = np.where(new[r, c], 0, p.misses[r, slots[r, c]])
+        self.counts["assigned"] += int((assigned >= 0).sum())
+        self.counts["new"] += int(new.sum())
+        self.counts["ignored"] += int(ignored.sum())
+
+        log_p_new = new_landmark_log_likelihood(filt.observation_cov, o.new_landmark_d2)
+        p.lineage = rows.copy()
+        report = filt.update_slots(
+            z, slots, used=used, association_log_weight=(new | ignored).sum(axis=1) * log_p_new
+        )
+        self.records.append((slots, used, new, filt.particles.lineage.copy()))
+        return report
+
+    def reported(self, particles) -> np.ndarray:
+        """(M, N) bool: the landmarks a map estimate reports, the confirmed ones (all known
+        ones when pruning is off); a tentative landmark may still be a ghost."""
+        if not self.options.prune or particles.hits is None:
+            return particles.known.copy()
+        return particles.known & (particles.hits >= self.options.confirm_hits)
+
+    def lineage_slots(self, final_index: int):
+        """Per scan, the (J,) slots, used and new flags of the ancestors of particle
+        ``final_index`` (an index of the current particle set)."""
+        out = []
+        cur = int(final_index)
+        for slots, used, new, lineage in reversed(self.records):
+            cur = int(lineage[cur])
+            out.append((slots[cur], used[cur], new[cur]))
+        return out[::-1]
+
+    def statistics(self, final_index: int, obs_rows, obs_true_id, final_known) -> dict:
+        """Association scores of the best particle's lineage (see ``docs/baselines.md``).
+
+        Parameters
+        ----------
+        final_index : the particle whose map is the estimate
+        obs_rows : list of (J,) episode observation indices, one per scan, in scan order
+        obs_true_id : (J_total,) true landmark id of each observation of the episode
+        final_known : (N,) bool, that particle's mapped slots at the end
+        """
+        instance_of_slot: dict[int, int] = {}
+        truth_of_instance: dict[int, Counter] = {}
+        pairs = []  # (instance, true id) of every assigned observation
+        n_ignored = n_total = 0
+        for (slots, used, new), rows in zip(self.lineage_slots(final_index), obs_rows,
+                                                strict=True):
+            n_total += len(rows)
+            for s, u, nw, row in zip(slots.tolist(), used.tolist(), new.tolist(), rows.tolist(),
+                                     strict=True):
+                if not u:
+                    n_ignored += 1
+                    continue
+                if nw or s not in instance_of_slot:
+                    # a slot freed by pruning and taken again holds a different landmark
+                    instance_of_slot[s] = len(truth_of_instance)
+                    truth_of_instance[instance_of_slot[s]] = Counter()
+                inst, true_id = instance_of_slot[s], int(obs_true_id[row])
+                truth_of_instance[inst][true_id] += 1
+                pairs.append((inst, true_id))
+        majority = {i: c.most_common(1)[0][0] for i, c in truth_of_instance.items()}
+        wrong = sum(majority[i] != t for i, t in pairs)
+        alive_ids = [majority[instance_of_slot[s]] for s in np.flatnonzero(final_known).tolist()
+                     if s in instance_of_slot]
+        return {
+            "association_error_rate": wrong / len(pairs) if pairs else float("nan"),
+            "association_ignored_rate": n_ignored / n_total if n_total else float("nan"),
+            "landmarks_duplicated": int(len(alive_ids) - len(set(alive_ids))),
+        }

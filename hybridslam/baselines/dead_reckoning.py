@@ -1,0 +1,182 @@
+"""Dead reckoning: integrate the odometry, propagate its covariance, place landmarks once.
+
+The pose follows the filters' motion model without noise (:mod:`hybridslam.models.motion`);
+its covariance follows the same model linearised along that path::
+
+    P_k = G_k P_k-1 G_k^T + V_k odometry_cov V_k^T,      P_-1 = 0 (the initial pose is known)
+
+so that NEES is defined. Each ``G_k = I + u_k e3^T`` (only the heading column differs from
+the identity, and ``u_k`` has no heading component), hence products of them are
+``I + (sum u) e3^T`` and the recursion has a closed form in cumulative sums
+(:func:`motion_covariance_path`), exact and free of a Python loop over steps.
+
+The map: every landmark is placed once, from its first sighting, at the inverse observation
+``g(x_k, z)`` with covariance ``Gx P_k Gx^T + Gz observation_cov Gz^T``, and never updated.
+With unknown association an observation is matched to a placed landmark by the rules of
+:mod:`hybridslam.association` (one hypothesis, no pruning), else placed as a new one.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ..association import (
+    UnknownAssociation,
+    association_options,
+    compatibility,
+    greedy_assign,
+)
+from ..errors import ConfigError
+from ..gaussian import sandwich
+from ..models.motion import motion_jacobians, propagate_block
+from ..models.observation import inverse_observation, inverse_observation_jacobian
+from .common import (
+    ASSOCIATION_KEYS,
+    COMMON_KEYS,
+    assumed_noise,
+    baseline_result,
+    check_spec,
+    scan_bounds,
+)
+
+
+def motion_covariance_path(before, odometry, dt, odometry_cov, initial_cov=None):
+    """Covariances of the linearised motion model along a path, in closed form.
+
+    Parameters
+    ----------
+    before : (K, 3) [m, m, rad] the pose before each step (the linearisation points)
+    odometry : (K, 2) [m/s, rad/s]; dt : (K,) [s]
+    odometry_cov : (2, 2) [(m/s)^2, (rad/s)^2]
+    initial_cov : (3, 3) or None (zero), the covariance before step 0
+
+    Returns
+    -------
+    P : (K, 3, 3) covariance after each step; U : (K, 3) with ``G_k ... G_0 = I + U_k e3^T``.
+    """
+    G, V = motion_jacobians(before, odometry[:, 0], odometry[:, 1], dt)
+    A = sandwich(V, np.asarray(odometry_cov, dtype=float))  # (K, 3, 3) noise entering at k
+    u = G[:, :, 2].copy()
+    u[:, 2] = 0.0
+    U = np.cumsum(u, axis=0)
+    # P_k = sum_i (I + d e3^T) A_i (I + d e3^T)^T with d = U_k - U_i, expanded into sums
+    a3, a33 = A[:, :, 2], A[:, 2, 2]
+    outer = U[:, :, None] * U[:, None, :]
+    cross = U[:, :, None] * np.cumsum(a3, axis=0)[:, None, :] - np.cumsum(
+        U[:, :, None] * a3[:, None, :], axis=0
+    )
+    c_a33u = np.cumsum(a33[:, None] * U, axis=0)
+    P = (
+        np.cumsum(A, axis=0)
+        + cross
+        + np.swapaxes(cross, 1, 2)
+        + np.cumsum(a33, axis=0)[:, None, None] * outer
+        - U[:, :, None] * c_a33u[:, None, :]
+        - c_a33u[:, :, None] * U[:, None, :]
+        + np.cumsum(a33[:, None, None] * outer, axis=0)
+    )
+    if initial_cov is not None:
+        phi = np.broadcast_to(np.eye(3), P.shape).copy()
+        phi[:, :, 2] += U
+        P = P + sandwich(phi, np.asarray(initial_cov, dtype=float))
+    return 0.5 * (P + np.swapaxes(P, 1, 2)), U
+
+
+def dead_reckoning(initial_pose, odometry, dt, odometry_cov, initial_cov=None):
+    """Integrated odometry and its covariance.
+
+    Parameters
+    ----------
+    initial_pose : (3,) [m, m, rad]; odometry : (K, 2) [m/s, rad/s]; dt : (K,) [s]
+    odometry_cov : (2, 2); initial_cov : (3, 3) or None (zero)
+
+    Returns
+    -------
+    poses : (K, 3) [m, m, rad]; covs : (K, 3, 3)
+    """
+    x0 = np.asarray(initial_pose, dtype=float)
+    odometry = np.asarray(odometry, dtype=float).reshape(-1, 2)
+    dt = np.asarray(dt, dtype=float).reshape(-1)
+    path = propagate_block(x0[None], odometry, dt)[:, 0]
+    before = np.vstack([x0[None], path[:-1]])
+    covs, _ = motion_covariance_path(before, odometry, dt, odometry_cov, initial_cov)
+    return path, covs
+
+
+def place_landmark(pose, pose_cov, z, observation_cov):
+    """The landmark (2,) [m] and covariance (2, 2) that observation ``z`` (2,) implies from a
+    pose (3,) with covariance (3, 3)."""
+    mean = inverse_observation(pose, z)
+    phi = pose[2] + z[1]
+    Gx = np.array([[1.0, 0.0, -z[0] * np.sin(phi)], [0.0, 1.0, z[0] * np.cos(phi)]])
+    Gz = inverse_observation_jacobian(pose, z)
+    return mean, Gx @ pose_cov @ Gx.T + Gz @ observation_cov @ Gz.T
+
+
+def run_dead_reckoning(episode, spec, seed: int = 0):
+    """``kind: dead_reckoning`` -> :class:`~hybridslam.runner.RunResult` (see module doc)."""
+    t_start = time.perf_counter()
+    where = "variant"
+    spec = check_spec(spec, COMMON_KEYS | ASSOCIATION_KEYS, where)
+    odo_cov, obs_cov = assumed_noise(spec, episode, where)
+    unknown = spec.get("association", "known") == "unknown"
+    options = association_options(spec.get("association_options"), f"{where}.association_options")
+    if not unknown and np.any(episode.obs_id < 0):
+        raise ConfigError(
+            f"{where}: the episode has observations with unknown association (obs_id -1); "
+            "use association: unknown"
+        )
+    t0 = time.perf_counter()
+    poses, covs = dead_reckoning(episode.initial_pose, episode.odometry, episode.control_dt,
+                                 odo_cov)
+    z = np.stack([episode.obs_range, episode.obs_bearing], axis=1)
+    means, lm_covs, ids = [], [], []
+    slot_of_id: dict[int, int] = {}
+    tracker = UnknownAssociation(options)
+    scan_rows, epoch_step = [], []
+    for k, lo, hi in scan_bounds(episode.obs_step):
+        epoch_step.append(k)
+        if not unknown:
+            for row in range(lo, hi):
+                lid = int(episode.obs_id[row])
+                if lid not in slot_of_id:
+                    slot_of_id[lid] = len(means)
+                    mean, cov = place_landmark(poses[k], covs[k], z[row], obs_cov)
+                    means.append(mean)
+                    lm_covs.append(cov)
+                    ids.append(lid)
+            continue
+        zs = z[lo:hi]
+        n = len(means)
+        mu = np.asarray(means).reshape(1, n, 2)
+        S = np.asarray(lm_covs).reshape(1, n, 2, 2)
+        d2, ll = compatibility(poses[k][None], zs, mu, S, np.ones((1, n), bool), obs_cov,
+                               covs[k][None])
+        assigned = greedy_assign(ll, d2 <= options.gate_d2)[0]
+        least = d2[0].min(axis=1) if n else np.full(len(zs), np.inf)
+        new = (assigned < 0) & (least > options.new_landmark_d2)
+        slots = assigned.copy()
+        for j in np.flatnonzero(new):
+            slots[j] = len(means)
+            mean, cov = place_landmark(poses[k], covs[k], zs[j], obs_cov)
+            means.append(mean)
+            lm_covs.append(cov)
+            ids.append(slots[j])
+        used = slots >= 0
+        tracker.records.append((np.where(used, slots, 0)[None], used[None], new[None],
+                                np.zeros(1, dtype=np.int64)))
+        scan_rows.append(np.arange(lo, hi))
+    wall = time.perf_counter() - t0
+    extras = {}
+    if unknown:
+        extras["ids_are_slots"] = True
+        if episode.obs_true_id is not None:
+            extras.update(tracker.statistics(0, scan_rows, episode.obs_true_id,
+                                             np.ones(len(means), dtype=bool)))
+    return baseline_result(
+        spec.get("name", "dead_reckoning"), seed, poses, covs, epoch_step, ids, means, lm_covs,
+        wall, time.perf_counter() - t_start, extras,
+    )
+
