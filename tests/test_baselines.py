@@ -117,9 +117,12 @@ def _state(rng):
 def test_ekf_update_equals_filterpy_with_a_wrapped_residual():
     rng = np.random.default_rng(1)
     x, P = _state(rng)
-    # the landmark behind the robot: a bearing near +-pi, where an unwrapped residual fails
+    # landmark 1 behind the robot (heading 3.1): its bearing is near -pi, and the measured one,
+    # 0.1 rad further, wraps to near +pi, where an unwrapped residual would be 2 pi off
+    x[5:7] = [5.0, 2.05]
     z_true = predict_observation(x[:3], x[5:7])
-    z = np.array([z_true[0] + 0.05, wrap_angle(z_true[1] + 0.03)])
+    z = np.array([z_true[0] + 0.05, wrap_angle(z_true[1] - 0.1)])
+    assert z_true[1] < -3.0 and z[1] > 3.0
     new_x, new_P, nu, S = ekf_update(x, P, z, 1, OBS_COV)
 
     def H_full(state):
@@ -138,7 +141,7 @@ def test_ekf_update_equals_filterpy_with_a_wrapped_residual():
     ref_x[2] = wrap_angle(ref_x[2])
     np.testing.assert_allclose(new_x, ref_x, atol=1e-12)
     np.testing.assert_allclose(S, ref.S)
-    assert abs(nu[1]) < 0.2  # the wrapped bearing innovation, not ~2 pi
+    assert nu[1] == pytest.approx(-0.1)  # the wrapped bearing innovation, not ~2 pi
 
 
 def test_ekf_augment_is_the_linearised_transform_of_pose_and_observation():
@@ -241,7 +244,7 @@ def test_relative_and_compose_pose_are_inverse():
 
 @pytest.mark.skipif(not HAS_GTSAM, reason="the optional extra gtsam is not installed "
                     "(pip install hybridslam[smoothing]); its absence is tested above")
-def test_smoothing_is_at_least_as_good_as_the_filters(episode):
+def test_smoothing_is_at_least_as_good_as_the_filters(episode, monkeypatch):
     sm_result = run_variant(episode, {"kind": "smoothing"})
     sm = evaluate(sm_result, episode)
     ekf = evaluate(run_variant(episode, {"kind": "ekf_slam"}), episode)
@@ -265,6 +268,16 @@ def test_smoothing_is_at_least_as_good_as_the_filters(episode):
     none = run_variant(episode, {"kind": "smoothing", "covariances": "none"})
     assert np.all(np.isnan(none.pose_cov)) and evaluate(none, episode)["nees_pose_median"] is None
     np.testing.assert_allclose(none.pose_mean, sm_result.pose_mean)
+    # marginals that fail leave the covariances undefined, not the run failed
+    import gtsam
+
+    def indeterminate(*args):
+        raise RuntimeError("Indeterminate linear system detected")
+
+    monkeypatch.setattr(gtsam, "Marginals", indeterminate)
+    failed = run_variant(episode, {"kind": "smoothing"})
+    assert failed.extras["covariances"].startswith("failed") and np.all(np.isnan(failed.pose_cov))
+    np.testing.assert_allclose(failed.pose_mean, sm_result.pose_mean)
 
 
 def test_observation_model_columns_are_the_jacobians():

@@ -11,23 +11,25 @@ The factor graph, on the same episode and noise the filters see:
   relative pose of the integrated odometry (the filters' noise-free motion model) and whose
   covariance is the linearised motion covariance accumulated over the steps between them
   (:func:`~hybridslam.baselines.dead_reckoning.motion_covariance_path`), rotated into the body
-  frame of the later keyframe (gtsam's tangent space), with a floor of ``1e-8`` per axis so that
-  stationary intervals stay well-posed;
+  frame of the later keyframe (gtsam's tangent space), with a floor of ``1e-6`` per axis
+  (1 mm, 1 mrad): the ``[v, omega]`` noise gives no lateral spread over a straight or stationary
+  interval, and without the floor gtsam's Marginals find Victoria Park indeterminate;
 * **observations**: a ``BearingRangeFactor2D`` per observation, covariance ``observation_cov``.
 
 Solvers: ``incremental`` (the default) runs ISAM2 over the keyframes in time order, each new
 keyframe seeded from its predecessor's estimate and each new landmark from its first sighting,
 then polishes with batch Levenberg-Marquardt; ``batch`` starts Levenberg-Marquardt from dead
 reckoning, which on long runs with large loops (Victoria Park) stops in a poor local minimum
-(2 x error / dof about 400 after 100 iterations, against 0.7 incremental). The optimum is a MAP estimate of the whole path and map (no filter approximations, but the same
-linearised models and assumed noise), so it is the reference the filters' maps are compared with
-where no ground truth exists.
+(2 x error / dof about 400 after 100 iterations, against 0.6 incremental). The optimum is a
+MAP estimate of the whole path and map (no filter approximations, but the same models and
+assumed noise), so it is the reference the filters' maps are compared with where no ground
+truth exists.
 
 Outputs at every control step: between keyframes the pose is the previous optimised keyframe
 composed with the integrated odometry since it. Covariances are gtsam ``Marginals`` of the
 keyframes (rotated from the body to the world frame), grown by the motion covariance between
 keyframes; ``covariances: none`` skips the marginals and reports NaN covariances (NEES then
-undefined).
+undefined), as does a failure of the marginals (``extras['covariances']`` says which).
 """
 
 from __future__ import annotations
@@ -43,7 +45,7 @@ from .common import COMMON_KEYS, assumed_noise, baseline_result, check_spec, sca
 from .dead_reckoning import dead_reckoning, motion_covariance_path
 
 INSTALL_HINT = "pip install hybridslam[smoothing]  (or: pip install gtsam)"
-_FLOOR = 1e-8 * np.eye(3)
+_FLOOR = 1e-6 * np.eye(3)
 _PRIOR_SIGMA = 1e-4  # [m, m, rad] the initial pose is known, as for the filters
 
 
@@ -211,8 +213,16 @@ def run_smoothing(episode, spec, seed: int = 0):
     # between keyframes: the optimised keyframe composed with the odometry since it
     rel = relative_pose(dr_all[key_step[owner] + 1], dr)
     poses = compose_pose(keys[owner], rel)
+    cov_source = cov_mode
+    marginals = None
     if cov_mode == "marginals":
-        marginals = gtsam.Marginals(graph, result)
+        try:
+            marginals = gtsam.Marginals(graph, result)
+        except RuntimeError:
+            # gtsam's Cholesky reports a nearly singular system as indeterminate: the estimate
+            # stands, its covariances are left undefined (NaN) rather than failing the run
+            cov_source = "failed: gtsam Marginals found the system indeterminate"
+    if marginals is not None:
         key_cov = np.array([marginals.marginalCovariance(X(i)) for i in range(len(key_step))])
         key_cov = _rot3(keys[:, 2]) @ key_cov @ np.swapaxes(_rot3(keys[:, 2]), 1, 2)
         lm_cov = np.array([marginals.marginalCovariance(L(n)) for n in range(n_lm)])
@@ -231,6 +241,7 @@ def run_smoothing(episode, spec, seed: int = 0):
     wall = time.perf_counter() - t0
     extras = {
         "solver": solver,
+        "covariances": cov_source,
         "keyframes": int(len(key_step)),
         "lm_iterations": int(optimizer.iterations()),
         # at the optimiser's start: dead reckoning (batch) or the ISAM2 estimate (incremental)
