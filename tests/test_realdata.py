@@ -200,3 +200,11 @@ def test_victoria_park_real_file_and_a_map_close_to_smoothing():
     dr = compare_with_reference(run_variant(part, {"kind": "dead_reckoning"}), reference)
     assert ekf["matched"] == len(np.unique(part.obs_id))
     assert ekf["map_rmse"] < 0.5 * dr["map_rmse"]
+
+
+def test_victoria_park_without_gtsam_says_where_the_file_comes_from(monkeypatch):
+    import hybridslam.datasets.victoria_park as vp
+
+    monkeypatch.setattr(vp, "gtsam_data_file", lambda name="victoria_park.txt": None)
+    with pytest.raises(DatasetError, match=r"gtsam wheel.*pip install hybridslam\[smoothing\]"):
+        vp.load_victoria_park()
