@@ -9,6 +9,7 @@ defaults:
   - noise: default
   - sim: default
   - variant: fastslam1
+  - dataset: none
   - _self_
 
 # Root of the simulation's noise streams; also the filter's seed.

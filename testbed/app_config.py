@@ -41,6 +41,7 @@ from hybridslam.variants import filter_config_from_mapping
 
 from .checks import check_int, check_number, from_mapping
 from .controller import ControllerConfig
+from .dataset_source import dataset_selected
 from .odometry import NoiseConfig
 from .robot import RobotConfig
 from .sensor import SensorConfig
@@ -173,6 +174,7 @@ class AppConfig:
     sim: SimSchema = field(default_factory=SimSchema)
     controller: ControllerSchema = field(default_factory=ControllerSchema)
     variant: dict[str, Any] = MISSING
+    dataset: dict[str, Any] = field(default_factory=lambda: {"name": "none"})
     seed: int = 0
     episode: str | None = None
     progress: bool | None = None
@@ -227,6 +229,7 @@ class Settings:
 
     seed: int
     episode: Path | None
+    dataset: dict | None
     world: WorldSpec | None
     robot: RobotConfig
     sensor: SensorConfig
@@ -296,7 +299,10 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
             get_resampler(filter_config.resampler)
         except ConfigError as err:
             raise ConfigError(f"variant: {err}") from err
-    if episode is None:
+    dataset = _plain(cfg.dataset) if dataset_selected(cfg.get("dataset")) else None
+    if dataset is not None and episode is not None:
+        raise ConfigError("set either episode=PATH or dataset=NAME, not both")
+    if episode is None and dataset is None:
         if filter_config is not None and (
             sensor.association == "unknown" and filter_config.association == "known"
         ):
@@ -309,7 +315,10 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
     return Settings(
         seed=seed,
         episode=episode,
-        world=None if episode is not None else load_world(_plain(cfg.world)),
+        dataset=dataset,
+        world=None if (episode is not None or dataset is not None) else load_world(
+            _plain(cfg.world)
+        ),
         robot=from_mapping(RobotConfig, _plain(cfg.robot)),
         sensor=sensor,
         noise=noise,

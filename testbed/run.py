@@ -34,6 +34,7 @@ from hybridslam.variants import run_variant
 
 from . import outputs
 from .app_config import Settings, build_settings, conf_dir
+from .dataset_source import episode_from_dataset
 
 __all__ = ["main", "run", "ClosedLoopEstimator"]
 
@@ -237,7 +238,13 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
     s = build_settings(cfg, overrides)
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
-    if s.episode is not None:
+    if s.dataset is not None:
+        episode = episode_from_dataset(s.dataset)
+        result = None
+        extra = {"filter_initial_pose": episode.initial_pose.tolist()}
+        world_name = str(episode.meta.get("world_name") or s.dataset.get("name"))
+        steer_by = None
+    elif s.episode is not None:
         episode = load_episode(s.episode)
         result = None
         # the recording's closed-loop outcome, when the simulator recorded one
@@ -250,8 +257,10 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         world_name, steer_by = s.world.name, s.sim.steer_by
     _write_episode(episode, out, s.episode)
 
-    # a simulated episode records the config's noise: only a replay may take the episode's
-    nominal, (odo_cov, obs_cov), sources = assumed_noise(s, episode if s.episode else None)
+    # a simulated episode records the config's noise: only a replay or a recorded dataset may
+    # take the episode's
+    recorded = s.episode is not None or s.dataset is not None
+    nominal, (odo_cov, obs_cov), sources = assumed_noise(s, episode if recorded else None)
     if result is None:
         spec = dict(s.variant)
         for key, cov in zip(("odometry_cov", "observation_cov"), nominal, strict=True):
@@ -265,7 +274,9 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         "world": world_name,
         "seed": s.seed,
         "particles": int(result.particles),
-        "mode": "replay" if s.episode is not None else "simulate",
+        "mode": "dataset" if s.dataset is not None else (
+            "replay" if s.episode is not None else "simulate"
+        ),
         "episode": str(s.episode) if s.episode is not None else None,
         "steer_by": steer_by,
     }

@@ -87,7 +87,7 @@ def test_every_option_of_every_group_composes_and_checks(group, option):
     s = build_settings(cfg)
     if group == "world":
         assert s.world.name == data["name"] and s.world.n_landmarks > 0
-    if group == "variant":
+    if group == "variant" and data.get("kind") in (None, "particle_filter"):
         assert s.filter_config is not None and s.filter_config.name == data["name"]
 
 
@@ -325,3 +325,26 @@ def test_replay_without_ground_truth_writes_what_it_can(tmp_path):
     assert not (tmp_path / "out" / "groundtruth.tum").exists()
     for name in ("estimate.tum", "trajectory.csv", "landmarks.csv", "map.png", "errors.png"):
         assert (tmp_path / "out" / name).stat().st_size > 0, name
+
+
+@pytest.mark.mrclam
+def test_dataset_mrclam_runs_any_variant_with_the_datasets_tuned_noise(mrclam_dir, tmp_path):
+    base = ["dataset=mrclam", f"dataset.path={mrclam_dir}", "dataset.duration_s=120",
+            "plots=false", "progress=false"]
+    fs = run(compose_cfg(*base), tmp_path / "fs1", overrides=base)
+    dr = run(compose_cfg(*base, "variant=dead_reckoning"), tmp_path / "dr", overrides=base)
+    assert fs["mode"] == dr["mode"] == "dataset"
+    assert fs["world"] == dr["world"] and "robot1" in fs["world"]
+    assert fs["estimator_noise_source"]["odometry"] == "episode"
+    # the tuned noise of conf/dataset/mrclam.yaml reaches the filter
+    assert fs["estimator_odometry_std"] == pytest.approx([0.05, 0.2])
+    assert fs["landmarks_mapped"] >= 5  # robot 1 sees 6 landmarks in its first 120 s
+    assert fs["rmse_pose_m"] < dr["rmse_pose_m"]
+    for name in ("metrics.json", "trajectory.csv", "estimate.tum", "groundtruth.tum"):
+        assert (tmp_path / "fs1" / name).stat().st_size > 0
+
+
+def test_dataset_and_episode_together_are_refused(tmp_path):
+    cfg = compose_cfg("dataset=mrclam", "dataset.path=/nowhere", "episode=/x.npz")
+    with pytest.raises(ConfigError, match="either episode"):
+        build_settings(cfg)
