@@ -38,7 +38,7 @@ from .config import FilterConfig
 from .errors import ConfigError
 from .gaussian import inv2, log_gaussian, sandwich
 from .landmarks import ekf_update
-from .models.motion import motion_jacobians, propagate, propagate_block
+from .models.motion import block_pose_cov, motion_jacobians, propagate, propagate_block
 from .models.observation import innovation, observation_jacobians, predict_observation
 from .particles import ParticleSet
 from .resampling import effective_sample_size, get_resampler
@@ -72,6 +72,8 @@ class Epoch:
     prior_mean: np.ndarray  # (M, 3) motion-prior mean of x_t given x_t-1, u_t
     prior_cov: np.ndarray  # (M, 3, 3)
     log_weights_before: np.ndarray  # (M,) weights entering the epoch
+    # set on the copy the resampled stages receive when this epoch resampled
+    resampled: bool = False
     # unknown association: (M, J) which observations update (or start) a landmark, None = all;
     # ``known`` is already False where not used
     used: np.ndarray | None = None
@@ -168,7 +170,9 @@ class FastSLAM:
         path = propagate(p.poses, odometry, dt, self.odometry_cov, self.rng, self._odometry_chol)
         if self.track_prior:
             prior_path = propagate_block(self.prior_mean, odometry, dt)
-            self._grow_pose_covs(self.prior_mean, prior_path, odometry, dt)
+            p.pose_covs = block_pose_cov(
+                self.prior_mean, prior_path, odometry, dt, self.odometry_cov, p.pose_covs
+            )
             self.prior_mean = prior_path[-1].copy()
         p.poses = path[-1].copy()
         return path
@@ -268,6 +272,7 @@ class FastSLAM:
             self.particles = p.take(idx)
             self.prior_mean = self.prior_mean[idx]
             epoch = epoch.take(idx)
+            epoch.resampled = True
             self.resample_count += 1
         for stage in self.resampled_stages:
             stage(self, epoch)

@@ -109,3 +109,52 @@ def motion_jacobians(poses, v, omega, dt):
     V[..., 1, 1] = 0.5 * v * dt * dt * c
     V[..., 2, 1] = dt
     return G, V
+
+
+def block_pose_cov(start, path, odometry, dt, odometry_cov, P0):
+    """The linearised pose covariance after a block, in one pass over all its steps.
+
+    Equals ``B`` steps of ``P_k = G_k P_k-1 G_k^T + V_k odometry_cov V_k^T`` along the mean path:
+    every ``G`` is the identity plus a heading column ``[a, b, 0]``, and products of such
+    matrices just add their columns, so ``G_B-1 ... G_j+1 = I + C(s_B-1 - s_j)`` with ``s`` the
+    running sums of the columns, and the recursion becomes one stacked sum.
+
+    Parameters
+    ----------
+    start : (M, 3) mean poses before the block; path : (B, M, 3) after each step
+    odometry : (B, 2) [m/s, rad/s]; dt : (B,) [s]; odometry_cov : (2, 2)
+    P0 : (M, 3, 3) the covariance before the block
+
+    Returns
+    -------
+    (M, 3, 3) the covariance after the block.
+    """
+    before = np.concatenate([start[None], path[:-1]], axis=0)
+    # the Jacobians of motion_jacobians, component first (numpy is slow on stacks of tiny
+    # trailing matrices): G's heading column [a, b], V's columns v0, v1, each (B, M)
+    vel = odometry[:, 0][:, None]
+    dt = np.asarray(dt, dtype=float)[:, None]
+    theta_m = before[..., 2] + 0.5 * odometry[:, 1][:, None] * dt
+    c, s = np.cos(theta_m), np.sin(theta_m)
+    zero = np.zeros_like(c)
+    v0 = np.stack([dt * c, dt * s, zero])
+    v1 = np.stack([-0.5 * vel * dt * dt * s, 0.5 * vel * dt * dt * c, dt + zero])
+    Q = odometry_cov
+    W = (Q[0, 0] * v0[:, None] * v0[None, :]
+         + Q[0, 1] * (v0[:, None] * v1[None, :] + v1[:, None] * v0[None, :])
+         + Q[1, 1] * v1[:, None] * v1[None, :])  # (3, 3, B, M) = V Q V^T
+    cols = np.cumsum(np.stack([-vel * dt * s, vel * dt * c]), axis=1)  # (2, B, M) running sums
+    d = cols[:, -1:] - np.concatenate([np.zeros_like(cols[:, :1]), cols], axis=1)  # (2, B+1, M)
+    X = np.concatenate([np.moveaxis(P0, (-2, -1), (0, 1))[:, :, None], W], axis=2)
+    # T X T^T with T = I + C(d): only the x, y rows and columns pick up heading terms
+    x2 = np.ascontiguousarray(X[:2, 2])  # (2, B+1, M)
+    x22 = X[2, 2]
+    P = np.sum(X, axis=2)  # (3, 3, M)
+    P[:2, :2] += np.sum(
+        d[:, None] * x2[None, :] + x2[:, None] * d[None, :] + x22 * d[:, None] * d[None, :],
+        axis=2,
+    )
+    col = np.sum(x22 * d, axis=1)
+    P[:2, 2] += col
+    P[2, :2] += col
+    return np.ascontiguousarray(np.moveaxis(P, (0, 1), (-2, -1)))
