@@ -8,7 +8,7 @@ defaults:
   - sensor: default
   - noise: default
   - sim: default
-  - variant: fastslam1
+  - variant: ga_pso_fastslam
   - dataset: none
   - _self_
 
@@ -22,6 +22,10 @@ episode: null
 progress: null
 # Write map.png and errors.png.
 plots: true
+# record.weights=true: save every epoch's log weights before and after each GA/PSO stage
+# (weights.npz) and plot how the stages changed them (weights.png).
+record:
+  weights: false
 
 # Waypoint follower (testbed/controller.py).
 controller:

@@ -55,6 +55,8 @@ class FilterConfig:
     odometry_cov_scale, observation_cov_scale : inflation factors applied to either source
     association : ``known`` (from ``obs_id``) or ``unknown``
     stages : soft-computing stages (GA, PSO) in pipeline order; see :mod:`hybridslam.soft`
+    record_weights : record every epoch's log weights before and after each stage into the
+        run's ``extras["weights"]`` (see :func:`hybridslam.soft.weights_record_arrays`)
     """
 
     name: str = "fastslam1"
@@ -71,6 +73,7 @@ class FilterConfig:
     association: str = "known"
     association_options: dict = field(default_factory=dict)
     stages: list = field(default_factory=list)
+    record_weights: bool = False
 
     def __post_init__(self):
         _choice("proposal", self.proposal, PROPOSALS)

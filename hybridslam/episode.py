@@ -98,7 +98,9 @@ class Episode:
                 arr.dtype, np.integer
             ):
                 if not np.all(np.isfinite(arr)) or np.any(arr != np.round(arr)):
-                    raise EpisodeError(f"episode field '{name}' must hold integers, got {arr.dtype}")
+                    raise EpisodeError(
+                        f"episode field '{name}' must hold integers, got {arr.dtype}"
+                    )
             dtype = np.int64 if np.issubdtype(kind, np.integer) else np.float64
             try:
                 setattr(self, name, np.array(arr, dtype=dtype))
@@ -163,7 +165,9 @@ class Episode:
 
 
 def _check_shape(name: str, arr: np.ndarray, shape: tuple) -> None:
-    if arr.ndim != len(shape) or any(s is not None and s != a for s, a in zip(shape, arr.shape)):
+    if arr.ndim != len(shape) or any(
+        s is not None and s != a for s, a in zip(shape, arr.shape, strict=True)
+    ):
         want = "(" + ", ".join("n" if s is None else str(s) for s in shape) + ")"
         raise EpisodeError(f"episode field '{name}' has shape {arr.shape}, expected {want}")
 
@@ -191,17 +195,16 @@ def validate(ep: Episode) -> None:
             )
     for name, value in ep.arrays().items():
         if np.issubdtype(value.dtype, np.floating) and not np.all(np.isfinite(value)):
-            rows = ~np.isfinite(value).reshape(value.shape[0], -1).all(axis=1) if value.ndim else [True]
-            bad = int(np.flatnonzero(rows)[0])
+            finite = np.isfinite(value).reshape(value.shape[0], -1) if value.ndim else [[False]]
+            bad = int(np.flatnonzero(~np.all(finite, axis=1))[0])
             raise EpisodeError(f"episode field '{name}' holds a non-finite value (row {bad})")
     if k and np.any(ep.control_dt < 0):
         raise EpisodeError(
             f"episode field 'control_dt' is negative at step {int(np.argmax(ep.control_dt < 0))}"
         )
     if k > 1 and np.any(np.diff(ep.control_t) < 0):
-        raise EpisodeError(
-            f"episode field 'control_t' decreases at step {int(np.argmax(np.diff(ep.control_t) < 0)) + 1}"
-        )
+        step = int(np.argmax(np.diff(ep.control_t) < 0)) + 1
+        raise EpisodeError(f"episode field 'control_t' decreases at step {step}")
     if j:
         if ep.obs_step.min() < 0 or ep.obs_step.max() >= k:
             raise EpisodeError(f"episode field 'obs_step' must lie in [0, {k}), got "

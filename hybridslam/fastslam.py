@@ -140,7 +140,7 @@ class FastSLAM:
         self.associator = None
         self.resample_count = 0
         # per-run records of stages (weights before/after a stage, acceptance rates, ...)
-        self.extras: dict = {}
+        self.extras: dict = {"record_weights": True} if config.record_weights else {}
         # stages by position in the pipeline; each is a callable(filter, epoch) -> None
         self.proposal_stages: list = []
         self.weight_stages: list = []

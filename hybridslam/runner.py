@@ -220,7 +220,10 @@ class OnlineRun:
                 extras.update(f.associator.statistics(
                     best, self._scan_rows, np.asarray(obs_true_id), known[best]
                 ))
-        cat = (lambda xs, shape: np.concatenate(xs) if xs else np.zeros(shape))
+
+        def cat(xs, shape):
+            return np.concatenate(xs) if xs else np.zeros(shape)
+
         return RunResult(
             variant=self.config.name,
             seed=self.seed,
@@ -256,8 +259,8 @@ def run_filter(episode: Episode, config: FilterConfig, seed: int = 0) -> RunResu
     next_step = 0
     steps = np.unique(episode.obs_step)
     bounds = np.searchsorted(episode.obs_step, steps, side="left")
-    ends = np.append(bounds[1:], len(ids))
-    for k, lo, hi in zip(steps.tolist(), bounds.tolist(), ends.tolist()):
+    ends = np.append(bounds[1:], len(ids))[: len(steps)]
+    for k, lo, hi in zip(steps.tolist(), bounds.tolist(), ends.tolist(), strict=True):
         run.advance(episode.odometry[next_step : k + 1], episode.control_dt[next_step : k + 1])
         next_step = k + 1
         run.observe(k, z[lo:hi], ids[lo:hi])

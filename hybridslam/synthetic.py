@@ -36,10 +36,10 @@ def simulate_episode(
     observe_every: int = 8,
     max_range: float = 30.0,
     fov: float = np.pi,
-    max_turn_rate: float = np.deg2rad(20.0),
+    max_turn_rate: float = 0.3490658503988659,  # 20 deg/s
     at_waypoint: float = 2.0,
-    odometry_std=(0.3, np.deg2rad(3.0)),
-    observation_std=(0.1, np.deg2rad(1.0)),
+    odometry_std=(0.3, 0.05235987755982988),  # 0.3 m/s, 3 deg/s
+    observation_std=(0.1, 0.017453292519943295),  # 0.1 m, 1 deg
     initial_pose=(0.0, 0.0, 0.0),
     max_steps: int = 200_000,
 ) -> Episode:

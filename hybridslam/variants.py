@@ -27,7 +27,7 @@ from .errors import ConfigError
 _FIELDS = {
     "name", "proposal", "particles", "resampler", "resample_policy", "resample_threshold",
     "map_estimate", "association", "association_options", "odometry_cov", "observation_cov",
-    "odometry_cov_scale", "observation_cov_scale", "stages",
+    "odometry_cov_scale", "observation_cov_scale", "stages", "record_weights",
 }
 # keys a variant file may carry for other layers (the app's bookkeeping, a baseline's own kind)
 _IGNORED = {"kind", "description"}

@@ -155,6 +155,14 @@ class ControllerSchema:
 
 
 @dataclass
+class RecordSchema:
+    """What a run records beyond its metrics: ``weights`` saves every epoch's log weights
+    before and after each GA/PSO stage (``weights.npz``, ``weights.png``)."""
+
+    weights: bool = False
+
+
+@dataclass
 class AppConfig:
     """The whole run.
 
@@ -179,6 +187,7 @@ class AppConfig:
     episode: str | None = None
     progress: bool | None = None
     plots: bool = True
+    record: RecordSchema = field(default_factory=lambda: RecordSchema())
 
 
 @dataclass(frozen=True)
@@ -241,6 +250,7 @@ class Settings:
     estimator_noise: EstimatorNoise
     progress: bool | None
     plots: bool
+    record_weights: bool
 
 
 _ODOMETRY_KEYS = {"noise", "noise.v_std", "noise.omega_std"}
@@ -329,7 +339,16 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         estimator_noise=EstimatorNoise(inflation, floors, odo_cfg, obs_cfg),
         progress=cfg.progress,
         plots=bool(cfg.plots),
+        record_weights=_record_weights(cfg, filter_config),
     )
+
+
+def _record_weights(cfg, filter_config) -> bool:
+    on = bool(cfg.record.weights)
+    if on and (filter_config is None or not filter_config.stages):
+        raise ConfigError("record.weights=true records what GA/PSO stages do to the weights; "
+                          "the chosen variant has no stages (try variant=ga_pso_fastslam)")
+    return on
 
 
 def register_schemas() -> None:

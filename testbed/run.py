@@ -266,6 +266,8 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         for key, cov in zip(("odometry_cov", "observation_cov"), nominal, strict=True):
             if spec.get(key) is None:
                 spec[key] = cov.tolist()
+        if s.record_weights:
+            spec["record_weights"] = True
         if _progress_enabled(s.progress):
             print(f"filtering {episode.n_steps} steps with {spec.get('name')}", file=sys.stderr)
         result = run_variant(episode, spec, s.seed)
@@ -290,6 +292,8 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
     })
     outputs.write_metrics(out / "metrics.json", metrics)
     _write_tables(out, result, episode)
+    if s.record_weights:
+        _write_weights(out, result, s.plots)
     if s.plots:
         _write_plots(out, result, episode, s, metrics)
     print(_summary(metrics, out))
@@ -305,6 +309,19 @@ def _write_tables(out: Path, result: RunResult, episode: Episode) -> None:
     outputs.write_tum(out / "estimate.tum", t, result.pose_mean)
     if episode.truth_pose is not None:
         outputs.write_tum(out / "groundtruth.tum", t, episode.truth_pose)
+
+
+def _write_weights(out: Path, result: RunResult, plots: bool) -> None:
+    """``weights.npz`` (every epoch's log weights before and after each stage) and its plot."""
+    from hybridslam.soft import weights_record_arrays
+
+    arrays = weights_record_arrays(result.extras)
+    with outputs.atomic_writer(out / "weights.npz", "wb") as fh:
+        np.savez_compressed(fh, **arrays)
+    if plots:
+        from .plots_weights import plot_weights
+
+        plot_weights(out / "weights.png", arrays, title=f"{result.variant}: weights per stage")
 
 
 def _write_plots(out: Path, result, episode, s: Settings, metrics: dict) -> None:

@@ -98,7 +98,7 @@ def test_groups_of_the_design_are_all_present():
         assert name in options("noise")
     assert {"fastslam1", "fastslam2"} <= set(options("variant"))
     cfg = compose_cfg()
-    assert cfg.variant.name == "fastslam1" and cfg.world.name == "webmap"
+    assert cfg.variant.name == "ga_pso_fastslam" and cfg.world.name == "webmap"
     assert cfg.sim.gui is False and cfg.sim.physics_hz % cfg.sim.control_hz == 0
 
 
@@ -218,7 +218,8 @@ def test_run_writes_every_file_with_sane_contents(recorded):
     m = load_metrics(out)
     for key in FINITE_KEYS:
         assert isinstance(m[key], (int, float)) and math.isfinite(m[key]), key
-    assert (m["variant"], m["world"], m["seed"], m["particles"]) == ("fastslam1", "simple", 0, 100)
+    assert (m["variant"], m["world"], m["seed"], m["particles"]) == (
+        "ga_pso_fastslam", "simple", 0, 100)
     assert m["waypoints_reached"] is True and m["landmark_contacts"] == 0
     assert m["landmarks_mapped"] == 3 and m["rmse_pose_m"] < 2.0
     ep = load_episode(out / "episode.npz")
@@ -348,3 +349,23 @@ def test_dataset_and_episode_together_are_refused(tmp_path):
     cfg = compose_cfg("dataset=mrclam", "dataset.path=/nowhere", "episode=/x.npz")
     with pytest.raises(ConfigError, match="either episode"):
         build_settings(cfg)
+
+
+def test_record_weights_saves_every_stage_call_and_plots_it(tmp_path):
+    over = ["world=simple", "variant=ga_pso_fastslam", "variant.particles=30",
+            "record.weights=true", "progress=false"]
+    m = run(compose_cfg(*over), tmp_path, overrides=over)
+    with np.load(tmp_path / "weights.npz", allow_pickle=False) as w:
+        stages = set(w["stage"].tolist())
+        assert stages == {"ga", "pso"}
+        assert w["log_weights_before"].shape == w["log_weights_after"].shape
+        assert w["log_weights_before"].shape[1] == 30
+        # one GA record per observation epoch
+        assert int(np.sum(w["stage"] == "ga")) == m["epochs"]
+        assert np.all((w["ess_after"] >= 1) & (w["ess_after"] <= 30 + 1e-9))
+    assert (tmp_path / "weights.png").stat().st_size > 10_000
+
+
+def test_record_weights_needs_a_variant_with_stages():
+    with pytest.raises(ConfigError, match="record.weights"):
+        build_settings(compose_cfg("variant=fastslam1", "record.weights=true"))
