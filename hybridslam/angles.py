@@ -6,6 +6,9 @@ innovation of 359 degrees is never mistaken for a large error.
 
 import numpy as np
 
+_TWO_PI = 2.0 * np.pi
+_INV_TWO_PI = 1.0 / _TWO_PI
+
 
 def wrap_angle(angle):
     """Wrap angles to ``[-pi, pi)``.
@@ -18,10 +21,12 @@ def wrap_angle(angle):
     -------
     ndarray or float [rad], same shape as ``angle``.
     """
-    out = (np.asarray(angle) + np.pi) % (2.0 * np.pi) - np.pi
+    a = np.asarray(angle, dtype=float)
+    # floor rather than %: numpy's float remainder is several times slower on small arrays
+    out = a - _TWO_PI * np.floor((a + np.pi) * _INV_TWO_PI)
     # rounding sends angles a few ulps below -pi to +pi: fold them back into [-pi, pi)
     if out.ndim:
-        out[out >= np.pi] = -np.pi
+        np.copyto(out, -np.pi, where=out >= np.pi)
     elif out >= np.pi:
         out = np.float64(-np.pi)
     return out

@@ -36,6 +36,9 @@ def evaluate(result, episode: Episode) -> dict:
         "neff_mean": float(np.mean(result.neff)) if len(result.neff) else None,
         "neff_min": float(np.min(result.neff)) if len(result.neff) else None,
         "ancestors_final": int(result.ancestors[-1]) if len(result.ancestors) else result.particles,
+        "ancestors_mean": (
+            float(np.mean(result.ancestors)) if len(result.ancestors) else float(result.particles)
+        ),
         "resamples": int(result.resamples),
         "filter_wall_s": float(result.filter_wall_s),
         "filter_us_per_step": float(1e6 * result.filter_wall_s / max(episode.n_steps, 1)),

@@ -418,6 +418,28 @@ def test_fastslam2_localises_with_one_particle_where_fastslam1_cannot(dense_runs
     assert np.mean(fs1) > 0.7 * np.mean(dr)
 
 
+def test_fastslam2_at_or_below_fastslam1_where_the_proposal_matters():
+    """FastSLAM 2.0's refined proposal pays where the motion noise is large next to the
+    sensor's: over 8 seeds with odometry noise 1 m/s and 15 deg/s, M = 50. (At the default
+    noise the motion prior between epochs is ~2 cm and ~0.2 deg, the proposal is the prior,
+    and the two filters are equal within the seed-to-seed noise: measured 0.16 vs 0.20 m over
+    16 seeds at M = 100, 0.171 vs 0.174 m at M = 1000.)"""
+    lm, wp = square_world(60, 80, np.random.default_rng(5))
+    fs1, fs2, dr = [], [], []
+    for seed in range(8):
+        ep = simulate_episode(lm, wp, np.random.default_rng(seed), loops=1,
+                              odometry_std=(1.0, np.deg2rad(15.0)))
+        path = propagate_block(ep.initial_pose[None], ep.odometry, ep.control_dt)[:, 0]
+        dr.append(rmse_position(path, ep.truth_pose))
+        for prop, out in (("fastslam1", fs1), ("fastslam2", fs2)):
+            r = run_filter(ep, FilterConfig(proposal=prop, particles=50), seed=seed)
+            out.append(rmse_position(r.pose_mean, ep.truth_pose))
+    # measured: FastSLAM 1.0 0.91 m, FastSLAM 2.0 0.61 m on average, 2.0 better on 6 of 8
+    assert np.mean(fs2) <= np.mean(fs1), (fs1, fs2)
+    assert np.median(fs2) <= np.median(fs1), (fs1, fs2)
+    assert np.mean(fs2) < 0.25 * np.mean(dr)
+
+
 def _nees_runs(proposal, m, runs, steps, n_landmarks, **cfg):
     nees = []
     for r in range(runs):

@@ -44,6 +44,10 @@ def test_the_hybrids_localise_on_a_physics_episode(episode):
         assert m["rmse_pose_m"] < 1.5 * fs1["rmse_pose_m"]
         assert m["landmarks_mapped"] == len(episode.landmark_ids)
     assert 0.0 < corrected["ga_acceptance"] < 1.0 and 0.0 < corrected["pso_acceptance"] < 1.0
+    # the GA postpones resampling: the hybrid keeps more distinct ancestors than FastSLAM 1.0
+    # at the same particle count (measured: about 14 against 4-5 on average over the epochs)
+    assert faithful["ancestors_mean"] > 2.0 * fs1["ancestors_mean"]
+    assert faithful["ancestors_final"] > fs1["ancestors_final"]
     # the faithful hybrid is overconfident, the corrected one far less
     assert faithful["nees_pose_median"] > 5.0 * corrected["nees_pose_median"]
     assert np.isfinite(corrected["nees_pose_median"])
