@@ -1,7 +1,7 @@
 """Throughput of the whole ``hybridslam-run`` pipeline, split by phase.
 
     python benchmarks/bench_pipeline.py                    # the default run: webmap, two loops,
-                                                          # fastslam1, 100 particles
+                                                          # ga_pso_fastslam, 100 particles
     python benchmarks/bench_pipeline.py variant=fastslam2 variant.particles=50
 
 Runs the app in-process (:func:`testbed.run.run`, the same code as ``hybridslam-run``) into a
