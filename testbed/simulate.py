@@ -207,6 +207,10 @@ def simulate(
             w.build(world, robot, urdf_dir)
             w.settle(sim.settle_s)
             initial_pose = w.robot_pose()
+            if estimator is not None and hasattr(estimator, "start"):
+                # the episode starts at the settled pose: so must the closed-loop filter, or a
+                # replay of its recording would not reproduce its numbers
+                estimator.start(initial_pose)
             odo = WheelOdometry(robot.wheel_radius, robot.track_width,
                                 robot.encoder_ticks_per_rev, noise.v_std, noise.omega_std,
                                 np.random.default_rng(odo_seq))

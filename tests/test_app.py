@@ -21,10 +21,7 @@ from omegaconf import OmegaConf
 
 from hybridslam.episode import Episode, load_episode, save_episode
 from hybridslam.errors import ConfigError
-from hybridslam.evaluation import evaluate
-from hybridslam.runner import run_filter
 from hybridslam.synthetic import simulate_episode, square_world
-from hybridslam.variants import filter_config_from_mapping
 from testbed import app_config, outputs
 from testbed.app_config import build_settings, conf_dir, noise_overridden
 from testbed.controller import ControllerConfig
@@ -292,13 +289,15 @@ def test_closed_loop_reaches_the_waypoints_and_matches_a_replay(tmp_path):
     m = run(cfg, tmp_path)
     assert m["steer_by"] == "estimate" and m["waypoints_reached"] is True
     assert m["waypoints_visited"] == m["waypoints_total"] == 4 and m["landmark_contacts"] == 0
-    # the filter that steered, replayed from the pose it started at, gives the same numbers
+    # the filter that steered started at the episode's (settled) initial pose, so replaying
+    # the recording through the app reproduces the closed-loop numbers (to round-off: the
+    # closed loop predicts step by step, a replay in blocks, so sums associate differently)
     ep = load_episode(tmp_path / "episode.npz")
-    kw = ep.arrays()
-    kw["initial_pose"] = np.asarray(m["filter_initial_pose"])
-    replay = run_filter(Episode(**kw), filter_config_from_mapping(dict(cfg.variant)), seed=4)
-    again = evaluate(replay, ep)
-    for key in RMSE_KEYS:
+    assert m["filter_initial_pose"] == ep.initial_pose.tolist()
+    over = [f"episode={tmp_path / 'episode.npz'}", "plots=false", "variant.particles=30",
+            "seed=4"]
+    again = run(compose_cfg(*over), tmp_path / "replay", overrides=over)
+    for key in RMSE_KEYS + ("nees_pose_mean", "neff_mean", "resamples", "ancestors_final"):
         assert again[key] == pytest.approx(m[key], rel=1e-9), key
 
 
