@@ -53,6 +53,25 @@ def assumed_noise(spec: Mapping, episode, where: str) -> tuple[np.ndarray, np.nd
     return resolve_noise(config, episode)
 
 
+def associating_setup(spec: Mapping, episode, where: str = "variant"):
+    """The checks and choices every associating baseline starts with.
+
+    Returns ``(spec, odometry_cov, observation_cov, unknown, association_options)``, where
+    ``unknown`` says whether the baseline must associate the observations itself; known
+    association on an episode with hidden ids (``obs_id`` -1) is a ConfigError.
+    """
+    from ..association import association_options
+
+    spec = check_spec(spec, COMMON_KEYS | ASSOCIATION_KEYS, where)
+    odo_cov, obs_cov = assumed_noise(spec, episode, where)
+    unknown = spec.get("association", "known") == "unknown"
+    options = association_options(spec.get("association_options"), f"{where}.association_options")
+    if not unknown and np.any(episode.obs_id < 0):
+        raise ConfigError(f"{where}: the episode has observations with unknown association "
+                          "(obs_id -1); use association: unknown")
+    return spec, odo_cov, obs_cov, unknown, options
+
+
 def scan_bounds(obs_step):
     """``[(step, lo, hi), ...]``: the observation rows ``lo:hi`` of each observed step."""
     steps = np.unique(obs_step)

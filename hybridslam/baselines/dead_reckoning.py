@@ -24,20 +24,15 @@ import numpy as np
 
 from ..association import (
     UnknownAssociation,
-    association_options,
     compatibility,
     greedy_assign,
 )
-from ..errors import ConfigError
 from ..gaussian import sandwich
 from ..models.motion import motion_jacobians, propagate_block
 from ..models.observation import inverse_observation, inverse_observation_jacobian
 from .common import (
-    ASSOCIATION_KEYS,
-    COMMON_KEYS,
-    assumed_noise,
+    associating_setup,
     baseline_result,
-    check_spec,
     scan_bounds,
 )
 
@@ -118,16 +113,7 @@ def place_landmark(pose, pose_cov, z, observation_cov):
 def run_dead_reckoning(episode, spec, seed: int = 0):
     """``kind: dead_reckoning`` -> :class:`~hybridslam.runner.RunResult` (see module doc)."""
     t_start = time.perf_counter()
-    where = "variant"
-    spec = check_spec(spec, COMMON_KEYS | ASSOCIATION_KEYS, where)
-    odo_cov, obs_cov = assumed_noise(spec, episode, where)
-    unknown = spec.get("association", "known") == "unknown"
-    options = association_options(spec.get("association_options"), f"{where}.association_options")
-    if not unknown and np.any(episode.obs_id < 0):
-        raise ConfigError(
-            f"{where}: the episode has observations with unknown association (obs_id -1); "
-            "use association: unknown"
-        )
+    spec, odo_cov, obs_cov, unknown, options = associating_setup(spec, episode)
     t0 = time.perf_counter()
     poses, covs = dead_reckoning(episode.initial_pose, episode.odometry, episode.control_dt,
                                  odo_cov)

@@ -33,8 +33,7 @@ import time
 import numpy as np
 
 from ..angles import wrap_angle
-from ..association import UnknownAssociation, association_options, greedy_assign
-from ..errors import ConfigError
+from ..association import UnknownAssociation, greedy_assign
 from ..gaussian import inv2, log_gaussian_2d, mahalanobis2_2d, sandwich
 from ..models.motion import propagate_block
 from ..models.observation import (
@@ -45,11 +44,8 @@ from ..models.observation import (
     predict_observation,
 )
 from .common import (
-    ASSOCIATION_KEYS,
-    COMMON_KEYS,
-    assumed_noise,
+    associating_setup,
     baseline_result,
-    check_spec,
     scan_bounds,
 )
 from .dead_reckoning import motion_covariance_path
@@ -137,14 +133,7 @@ def ekf_compatibility(x, P, z, observation_cov):
 def run_ekf_slam(episode, spec, seed: int = 0):
     """``kind: ekf_slam`` -> :class:`~hybridslam.runner.RunResult` (see the module doc)."""
     t_start = time.perf_counter()
-    where = "variant"
-    spec = check_spec(spec, COMMON_KEYS | ASSOCIATION_KEYS, where)
-    odo_cov, obs_cov = assumed_noise(spec, episode, where)
-    unknown = spec.get("association", "known") == "unknown"
-    options = association_options(spec.get("association_options"), f"{where}.association_options")
-    if not unknown and np.any(episode.obs_id < 0):
-        raise ConfigError(f"{where}: the episode has observations with unknown association "
-                          "(obs_id -1); use association: unknown")
+    spec, odo_cov, obs_cov, unknown, options = associating_setup(spec, episode)
     t0 = time.perf_counter()
     z_all = np.stack([episode.obs_range, episode.obs_bearing], axis=1)
     x = np.asarray(episode.initial_pose, dtype=float).copy()
