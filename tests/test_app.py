@@ -273,13 +273,23 @@ def test_known_errors_exit_2_with_one_line(override, word, tmp_path):
 
 
 @pytest.mark.sim
-def test_multirun_over_seeds(tmp_path):
-    app("-m", "seed=0,1", "world=simple", "plots=false", "variant.particles=20",
-        f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path)
-    m0, m1 = (load_metrics(tmp_path / "sweep" / str(i)) for i in (0, 1))
-    assert (m0["seed"], m1["seed"]) == (0, 1)
-    assert m0["particles"] == m1["particles"] == 20
-    assert m0["rmse_pose_m"] != m1["rmse_pose_m"]  # different noise, different estimates
+def test_multirun_over_seeds_and_variants_then_the_report(tmp_path):
+    app("-m", "seed=0,1", "variant=fastslam1,ga_pso_fastslam", "world=simple", "plots=false",
+        "variant.particles=20", f"hydra.sweep.dir={tmp_path / 'sweep'}", cwd=tmp_path)
+    runs = [load_metrics(tmp_path / "sweep" / str(i)) for i in range(4)]
+    assert sorted((m["variant"], m["seed"]) for m in runs) == [
+        ("fastslam1", 0), ("fastslam1", 1), ("ga_pso_fastslam", 0), ("ga_pso_fastslam", 1)]
+    assert all(m["particles"] == 20 for m in runs)
+    fs1 = {m["seed"]: m for m in runs if m["variant"] == "fastslam1"}
+    assert fs1[0]["rmse_pose_m"] != fs1[1]["rmse_pose_m"]  # different noise, other estimates
+    # the sweep's report pairs the two variants by seed
+    out = subprocess.run([sys.executable, "-m", "testbed.report", str(tmp_path / "sweep"),
+                          "--out", str(tmp_path / "table.md")],
+                         capture_output=True, text=True, cwd=tmp_path, timeout=120)
+    assert out.returncode == 0, out.stderr
+    text = (tmp_path / "table.md").read_text()
+    assert text.startswith("2 paired runs per variant")
+    assert "| fastslam1 |" in text and "| ga_pso_fastslam |" in text
 
 
 @pytest.mark.sim
