@@ -24,11 +24,15 @@ def wrap_angle(angle):
     a = np.asarray(angle, dtype=float)
     # floor rather than %: numpy's float remainder is several times slower on small arrays
     out = a - _TWO_PI * np.floor((a + np.pi) * _INV_TWO_PI)
-    # rounding sends angles a few ulps below -pi to +pi: fold them back into [-pi, pi)
+    # rounding can leave a result a few ulps outside [-pi, pi): fold those back in
     if out.ndim:
+        np.add(out, _TWO_PI, out=out, where=out < -np.pi)
         np.copyto(out, -np.pi, where=out >= np.pi)
-    elif out >= np.pi:
-        out = np.float64(-np.pi)
+    else:
+        if out < -np.pi:
+            out = out + _TWO_PI
+        if out >= np.pi:
+            out = np.float64(-np.pi)
     return out
 
 
