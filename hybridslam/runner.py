@@ -244,8 +244,13 @@ class OnlineRun:
         )
 
 
-def run_filter(episode: Episode, config: FilterConfig, seed: int = 0) -> RunResult:
-    """Run ``config`` over ``episode`` with ``seed``; see :class:`RunResult`."""
+def run_filter(episode: Episode, config: FilterConfig, seed: int = 0,
+               progress=None) -> RunResult:
+    """Run ``config`` over ``episode`` with ``seed``; see :class:`RunResult`.
+
+    ``progress`` is an optional ``callable(steps_done, total_steps)``, called after every
+    observation epoch and at the end (for a progress bar; its time counts as the runner's).
+    """
     t_start = time.perf_counter()
     odo_cov, obs_cov = resolve_noise(config, episode)
     run = OnlineRun(config, episode.initial_pose, odo_cov, obs_cov, seed)
@@ -264,6 +269,10 @@ def run_filter(episode: Episode, config: FilterConfig, seed: int = 0) -> RunResu
         run.advance(episode.odometry[next_step : k + 1], episode.control_dt[next_step : k + 1])
         next_step = k + 1
         run.observe(k, z[lo:hi], ids[lo:hi])
+        if progress is not None:
+            progress(next_step, episode.n_steps)
     if next_step < episode.n_steps:
         run.advance(episode.odometry[next_step:], episode.control_dt[next_step:])
+    if progress is not None:
+        progress(episode.n_steps, episode.n_steps)
     return run.finish(total_wall_s=time.perf_counter() - t_start, obs_true_id=episode.obs_true_id)

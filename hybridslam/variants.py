@@ -66,14 +66,16 @@ def _load_baselines():
     from . import baselines  # noqa: F401  (registers its runners)
 
 
-def run_variant(episode, spec: Mapping, seed: int = 0, where: str = "variant"):
-    """Run the variant a mapping describes over ``episode``; see :data:`BASELINE_RUNNERS`."""
+def run_variant(episode, spec: Mapping, seed: int = 0, where: str = "variant", progress=None):
+    """Run the variant a mapping describes over ``episode``; see :data:`BASELINE_RUNNERS`.
+    ``progress(steps_done, total)`` reports a particle filter's progress (baselines run in one
+    go and do not call it)."""
     from .runner import run_filter
 
     spec = dict(spec)
     kind = spec.get("kind", "particle_filter")
     if kind in (None, "particle_filter"):
-        return run_filter(episode, filter_config_from_mapping(spec, where), seed)
+        return run_filter(episode, filter_config_from_mapping(spec, where), seed, progress)
     _load_baselines()
     if kind not in BASELINE_RUNNERS:
         raise ConfigError(

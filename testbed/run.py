@@ -269,9 +269,12 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
                 spec[key] = cov.tolist()
         if s.record_weights:
             spec["record_weights"] = True
-        if _progress_enabled(s.progress):
-            print(f"filtering {episode.n_steps} steps with {spec.get('name')}", file=sys.stderr)
-        result = run_variant(episode, spec, s.seed)
+        bar = _Bar(_progress_enabled(s.progress), episode.n_steps,
+                   f"filtering with {spec.get('name')}")
+        try:
+            result = run_variant(episode, spec, s.seed, progress=bar.callback)
+        finally:
+            bar.close()
     metrics = {
         "variant": result.variant,
         "world": world_name,

@@ -241,3 +241,19 @@ def test_evaluate_without_truth():
     out = evaluate(run_filter(bare, FilterConfig(particles=5)), bare)
     assert out["rmse_pose_m"] is None and out["nees_pose_mean"] is None
     assert out["steps"] == 4 and out["epochs"] == 2
+
+
+def test_progress_is_reported_monotonically_up_to_the_last_step():
+    rng = np.random.default_rng(3)
+    lm, wp = square_world(20, 60, rng)
+    ep = simulate_episode(lm, wp, rng, loops=1).window(0, 600)
+    calls = []
+    plain = run_filter(ep, FilterConfig(particles=20), seed=1)
+    with_bar = run_filter(ep, FilterConfig(particles=20), seed=1,
+                          progress=lambda done, total: calls.append((done, total)))
+    assert calls[-1] == (ep.n_steps, ep.n_steps)
+    done = [c[0] for c in calls]
+    assert done == sorted(done) and len(calls) >= len(np.unique(ep.obs_step))
+    assert {c[1] for c in calls} == {ep.n_steps}
+    # reporting progress changes nothing in the numbers
+    np.testing.assert_array_equal(plain.pose_mean, with_bar.pose_mean)
