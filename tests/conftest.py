@@ -31,6 +31,9 @@ def find_mrclam(dataset: int = 6) -> Path | None:
 def mrclam_dir() -> Path:
     """The MRCLAM dataset 6 folder; skips the test when the dataset is not on this machine."""
     folder = find_mrclam(6)
+    if folder is None and os.environ.get("CI") == "true":
+        # CI always has the data beside the checkout: there a missing dataset is a failure
+        pytest.fail(f"MRCLAM dataset 6 not found under {_SHARED_MRCLAM} on CI", pytrace=False)
     if folder is None:
         pytest.skip(
             f"MRCLAM dataset 6 not found: set {MRCLAM_ENV} to a folder holding dataset6/ (or to "
