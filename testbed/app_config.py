@@ -25,8 +25,9 @@ variant's ``odometry_cov_scale`` / ``observation_cov_scale`` multiply on top.
 from __future__ import annotations
 
 import math
+import typing
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields, make_dataclass
 from pathlib import Path
 from typing import Any
 
@@ -81,37 +82,20 @@ def conf_dir(strict: bool = True) -> Path:
     )
 
 
-@dataclass
-class RobotSchema:
-    """Differential-drive robot; see :class:`testbed.robot.RobotConfig` for units."""
-
-    track_width: float = 1.2
-    wheel_radius: float = 0.3
-    wheel_width: float = 0.12
-    wheel_mass: float = 5.0
-    chassis_mass: float = 80.0
-    chassis_length: float = 1.4
-    chassis_height: float = 0.3
-    ground_clearance: float = 0.1
-    caster_radius: float = 0.15
-    caster_mass: float = 2.0
-    caster_offset: float = 0.85
-    wheel_max_torque: float = 40.0
-    wheel_friction: float = 1.0
-    encoder_ticks_per_rev: int | None = 4096
+def _schema_of(config_cls, name: str):
+    """A mutable copy of a simulator config dataclass as a Hydra schema: the same field names,
+    types and defaults, so that the two never drift apart. (The config classes themselves are
+    frozen, which Hydra would turn into read-only nodes that overrides cannot set.) Ranges stay
+    with the config class, checked when :func:`build_settings` builds it."""
+    hints = typing.get_type_hints(config_cls)
+    return make_dataclass(name, [(f.name, hints[f.name], field(default=f.default))
+                                 for f in fields(config_cls)])
 
 
-@dataclass
-class SensorSchema:
-    """Ray-cast range-bearing sensor; see :class:`testbed.sensor.SensorConfig`."""
-
-    fov_deg: float = 180.0
-    n_rays: int = 720
-    max_range: float = 30.0
-    rate_hz: float = 5.0
-    mount_height: float = 0.8
-    min_hits: int = 1
-    association: str = "known"
+RobotSchema = _schema_of(RobotConfig, "RobotSchema")
+SensorSchema = _schema_of(SensorConfig, "SensorSchema")
+SimSchema = _schema_of(SimConfig, "SimSchema")
+ControllerSchema = _schema_of(ControllerConfig, "ControllerSchema")
 
 
 @dataclass
@@ -128,30 +112,6 @@ class NoiseSchema:
     filter_min_omega_std: float = 0.01  # [rad/s]
     filter_min_range_std: float = 0.01  # [m]
     filter_min_bearing_std: float = 0.002  # [rad]
-
-
-@dataclass
-class SimSchema:
-    """Rates and limits; see :class:`testbed.simulate.SimConfig`."""
-
-    physics_hz: int = 240
-    control_hz: int = 40
-    max_duration_s: float = 1200.0
-    settle_s: float = 0.5
-    gui: bool = False
-    steer_by: str = "truth"
-
-
-@dataclass
-class ControllerSchema:
-    """Waypoint follower; see :class:`testbed.controller.ControllerConfig`."""
-
-    speed: float = 3.0
-    at_waypoint: float = 1.0
-    heading_gain: float = 2.0
-    max_turn_rate: float = 0.5
-    max_accel: float = 1.0
-    max_turn_accel: float = 2.0
 
 
 @dataclass
