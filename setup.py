@@ -1,6 +1,6 @@
 """Build hook: ship the repository's Hydra config tree ``conf/`` in the wheel as ``testbed/conf``.
 
-An installed ``hybridslam-run`` looks for its configs there (``testbed.app_config.conf_dir``);
+An installed ``hybridslam-run`` looks for its configs there (``testbed.app.config.conf_dir``);
 a checkout or an editable install reads ``conf/`` in place. Everything else is in pyproject.toml.
 """
 

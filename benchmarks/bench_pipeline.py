@@ -4,7 +4,7 @@
                                                           # ga_pso_fastslam, 100 particles
     python benchmarks/bench_pipeline.py variant=fastslam2 variant.particles=50
 
-Runs the app in-process (:func:`testbed.run.run`, the same code as ``hybridslam-run``) into a
+Runs the app in-process (:func:`testbed.app.run.run`, the same code as ``hybridslam-run``) into a
 temporary directory and prints, per phase, the wall time and the simulated seconds per wall
 second. Phases: physics (``stepSimulation``), sensing (ray casts and observations), control
 (state reads, odometry, controller), filtering (the estimator), other (world building, settling,
@@ -20,8 +20,8 @@ import time
 
 from hydra import compose, initialize_config_dir
 
-from testbed.app_config import conf_dir
-from testbed.run import run
+from testbed.app.config import conf_dir
+from testbed.app.run import run
 
 TARGET_WALL_S = 60.0
 

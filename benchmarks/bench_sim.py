@@ -12,8 +12,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from testbed.simulate import NoiseConfig, RobotConfig, SensorConfig, SimConfig, simulate
-from testbed.worlds import load_world
+from testbed.sim.simulate import NoiseConfig, RobotConfig, SensorConfig, SimConfig, simulate
+from testbed.sim.worlds import load_world
 
 
 def run(world: str = "webmap", seed: int = 0) -> dict:

@@ -22,15 +22,15 @@ from omegaconf import OmegaConf
 from hybridslam.episode import Episode, load_episode, save_episode
 from hybridslam.errors import ConfigError
 from hybridslam.synthetic import simulate_episode, square_world
-from testbed import app_config, outputs
-from testbed.app_config import build_settings, conf_dir, noise_overridden
-from testbed.controller import ControllerConfig
-from testbed.odometry import NoiseConfig
-from testbed.plots import ellipse_points
-from testbed.robot import RobotConfig
-from testbed.run import run
-from testbed.sensor import SensorConfig
-from testbed.simulate import SimConfig
+from testbed.app import config as app_config, outputs
+from testbed.app.config import build_settings, conf_dir, noise_overridden
+from testbed.sim.controller import ControllerConfig
+from testbed.sim.odometry import NoiseConfig
+from testbed.app.plots import ellipse_points
+from testbed.sim.robot import RobotConfig
+from testbed.app.run import run
+from testbed.sim.sensor import SensorConfig
+from testbed.sim.simulate import SimConfig
 
 CONF = conf_dir()
 GROUPS = ("world", "robot", "sensor", "noise", "sim", "variant")
@@ -53,11 +53,11 @@ def options(group):
 
 
 def app(*args, cwd, check=True):
-    """``python -m testbed.run ARGS`` importing the same testbed as this test."""
+    """``python -m testbed.app.run ARGS`` importing the same testbed as this test."""
     env = dict(os.environ)
     root = str(Path(app_config.__file__).resolve().parents[1])
     env["PYTHONPATH"] = os.pathsep.join([root, env.get("PYTHONPATH", "")])
-    proc = subprocess.run([sys.executable, "-m", "testbed.run", *args], cwd=cwd, env=env,
+    proc = subprocess.run([sys.executable, "-m", "testbed.app.run", *args], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=300)
     if check and proc.returncode != 0:
         raise AssertionError(f"exit {proc.returncode}\n{proc.stdout}\n{proc.stderr}")
@@ -283,7 +283,7 @@ def test_multirun_over_seeds_and_variants_then_the_report(tmp_path):
     fs1 = {m["seed"]: m for m in runs if m["variant"] == "fastslam1"}
     assert fs1[0]["rmse_pose_m"] != fs1[1]["rmse_pose_m"]  # different noise, other estimates
     # the sweep's report pairs the two variants by seed
-    out = subprocess.run([sys.executable, "-m", "testbed.report", str(tmp_path / "sweep"),
+    out = subprocess.run([sys.executable, "-m", "testbed.app.report", str(tmp_path / "sweep"),
                           "--out", str(tmp_path / "table.md")],
                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert out.returncode == 0, out.stderr

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy.stats import wilcoxon
 
-from testbed.report import ReportError, compare, group_runs, load_runs, main
+from testbed.app.report import ReportError, compare, group_runs, load_runs, main
 
 
 def _write(folder, variant, seed, particles=100, **metrics):

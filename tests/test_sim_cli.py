@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from testbed.world_cli import main
-from testbed.worlds import load_world
+from testbed.app.world_cli import main
+from testbed.sim.worlds import load_world
 
 
 @pytest.mark.sim

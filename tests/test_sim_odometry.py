@@ -7,10 +7,10 @@ import pytest
 
 from hybridslam.angles import wrap_angle
 from hybridslam.errors import ConfigError
-from testbed.odometry import NoiseConfig, WheelOdometry, encoder_odometry, quantise
-from testbed.robot import RobotConfig
-from testbed.simulate import SensorConfig, SimConfig, simulate
-from testbed.worlds import load_world
+from testbed.sim.odometry import NoiseConfig, WheelOdometry, encoder_odometry, quantise
+from testbed.sim.robot import RobotConfig
+from testbed.sim.simulate import SensorConfig, SimConfig, simulate
+from testbed.sim.worlds import load_world
 
 
 def dead_reckon(initial_pose, odometry, dt):

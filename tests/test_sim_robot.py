@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 
 from hybridslam.errors import ConfigError
-from testbed.checks import from_mapping
-from testbed.robot import RobotConfig, diffbot_urdf
-from testbed.world import World
-from testbed.worlds import load_world
+from hybridslam.checks import from_mapping
+from testbed.sim.robot import RobotConfig, diffbot_urdf
+from testbed.sim.world import World
+from testbed.sim.worlds import load_world
 
 REPO = Path(__file__).resolve().parents[1]
 

@@ -5,10 +5,10 @@ import pytest
 
 from hybridslam.angles import wrap_angle
 from hybridslam.errors import ConfigError
-from testbed.robot import RobotConfig
-from testbed.sensor import SensorConfig, cylinder_centres, range_bearing, ray_angles, scan
-from testbed.world import World
-from testbed.worlds import load_world
+from testbed.sim.robot import RobotConfig
+from testbed.sim.sensor import SensorConfig, cylinder_centres, range_bearing, ray_angles, scan
+from testbed.sim.world import World
+from testbed.sim.worlds import load_world
 
 POSE = [1.0, 2.0, 0.4]
 # Landmark 1 hides behind landmark 0 (same bearing, farther); 3 is behind the robot;

@@ -7,8 +7,8 @@ import pytest
 
 from hybridslam.episode import load_episode, save_episode
 from hybridslam.errors import ConfigError
-from testbed.checks import from_mapping
-from testbed.simulate import (
+from hybridslam.checks import from_mapping
+from testbed.sim.simulate import (
     ControllerConfig,
     NoiseConfig,
     RobotConfig,
@@ -16,8 +16,8 @@ from testbed.simulate import (
     SimConfig,
     simulate,
 )
-from testbed.world import World
-from testbed.worlds import load_world
+from testbed.sim.world import World
+from testbed.sim.worlds import load_world
 
 pytestmark = pytest.mark.sim
 

@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 from hybridslam.errors import ConfigError
-from testbed.robot import RobotConfig
-from testbed.world import World
-from testbed.worlds import _segment_distance, load_world, world_names, world_to_yaml
+from testbed.sim.robot import RobotConfig
+from testbed.sim.world import World
+from testbed.sim.worlds import _segment_distance, load_world, world_names, world_to_yaml
 
 
 def test_the_three_world_files_load():

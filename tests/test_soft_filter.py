@@ -204,7 +204,7 @@ def test_the_corrected_hybrid_keeps_ancestors_at_no_worse_accuracy(scenario_runs
     assert np.mean(cor[:, 0]) < 1.5 * np.mean(fs1[:, 0]), (cor[:, 0], fs1[:, 0])
 
 def test_weights_png_is_drawn_from_the_record(short_episode, tmp_path):
-    from testbed.plots_weights import plot_weights
+    from testbed.app.plots_weights import plot_weights
 
     spec = _variant("ga_pso_fastslam", particles=20)
     for stage in spec["stages"]:

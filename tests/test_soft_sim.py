@@ -1,4 +1,4 @@
-"""The hybrid on a real pybullet episode (testbed.simulate, world "simple", a few seconds).
+"""The hybrid on a real pybullet episode (testbed.sim.simulate, world "simple", a few seconds).
 
 Measured while writing (seed 7, M = 50): dead reckoning 0.21 m RMSE, FastSLAM 1.0 0.13 m,
 ga_pso_fastslam 0.11 m with median pose NEES ~170, ga_pso_fastslam_c 0.10 m with NEES ~6.
@@ -14,8 +14,8 @@ import yaml
 
 from hybridslam.evaluation import evaluate
 from hybridslam.variants import run_variant
-from testbed.simulate import NoiseConfig, RobotConfig, SensorConfig, SimConfig, simulate
-from testbed.worlds import load_world
+from testbed.sim.simulate import NoiseConfig, RobotConfig, SensorConfig, SimConfig, simulate
+from testbed.sim.worlds import load_world
 
 pytestmark = pytest.mark.sim
 

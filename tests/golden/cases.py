@@ -115,8 +115,8 @@ def run_case(name: str, overrides: list[str], workdir: Path) -> dict:
         from testbed.app.config import conf_dir
         from testbed.app.run import run
     except ImportError:  # before the testbed split
-        from testbed.app_config import conf_dir
-        from testbed.run import run
+        from testbed.app.config import conf_dir
+        from testbed.app.run import run
 
     if any(o == f"episode={workdir / 'kinematic.npz'}" for o in overrides):
         if not (workdir / "kinematic.npz").exists():

@@ -22,7 +22,7 @@ import numpy as np
 
 from hybridslam.errors import HybridSlamError
 
-from .worlds import WorldSpec, load_world, world_names, world_to_yaml
+from ..sim.worlds import WorldSpec, load_world, world_names, world_to_yaml
 
 __all__ = ["main", "plot_world", "camera_view"]
 
@@ -68,8 +68,8 @@ def camera_view(world: WorldSpec, path: Path, width: int = 1024, height: int = 7
     """Build ``world`` in a DIRECT pybullet client and save an oblique camera image to ``path``."""
     import matplotlib.image
 
-    from .robot import RobotConfig
-    from .world import World
+    from ..sim.robot import RobotConfig
+    from ..sim.world import World
 
     pts = np.vstack([world.landmarks, world.waypoints, world.start_pose[None, :2]])
     lo, hi = pts.min(axis=0), pts.max(axis=0)

@@ -16,7 +16,7 @@ random streams of odometry noise and sensor noise are independent children of
 does not change the odometry noise.
 
 The config dataclasses are plain and flat, so the Hydra app can pass e.g.
-``RobotConfig(**cfg.robot)`` (or :func:`testbed.checks.from_mapping` for unknown-key errors).
+``RobotConfig(**cfg.robot)`` (or :func:`hybridslam.checks.from_mapping` for unknown-key errors).
 """
 
 from __future__ import annotations
@@ -34,7 +34,7 @@ import numpy as np
 from hybridslam.episode import Episode
 from hybridslam.errors import ConfigError
 
-from .checks import check_choice, check_int, check_number, set_fields
+from hybridslam.checks import check_choice, check_int, check_number, set_fields
 from .controller import ControllerConfig, WaypointController, wheel_speeds
 from .odometry import NoiseConfig, WheelOdometry
 from .robot import RobotConfig
@@ -279,7 +279,7 @@ def simulate(
     }
     obs_id = cat["id"] if sensor.association == "known" else np.full_like(cat["id"], -1)
     meta = {
-        "source": "testbed.simulate",
+        "source": "testbed.sim.simulate",
         "world": world.describe(),
         "seed": seed,
         "config": {

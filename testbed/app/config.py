@@ -5,11 +5,11 @@ Hydra composes ``conf/config.yaml`` over the groups ``world``, ``robot``, ``sens
 ConfigStore as ``app_schema``. The schemas give *types*: ``robot.track_width=abc`` or an
 unknown key like ``robot.trackwidth=1`` fails at composition. *Ranges* are checked when
 :func:`build_settings` turns the composed config into the simulator's and estimator's own
-config objects (:class:`testbed.robot.RobotConfig`, :class:`hybridslam.config.FilterConfig`,
+config objects (:class:`testbed.sim.robot.RobotConfig`, :class:`hybridslam.config.FilterConfig`,
 ...), which raise :class:`~hybridslam.errors.ConfigError` naming the key, value and unit.
 
 Two nodes are deliberately loose: ``world`` (explicit landmark lists or generator keys, checked
-by :func:`testbed.worlds.load_world`) and ``variant`` (particle-filter keys, soft-computing
+by :func:`testbed.sim.worlds.load_world`) and ``variant`` (particle-filter keys, soft-computing
 ``stages`` or a baseline's own ``kind`` and keys, checked by
 :func:`hybridslam.variants.filter_config_from_mapping` and the baseline runners).
 
@@ -40,14 +40,14 @@ from hybridslam.errors import ConfigError
 from hybridslam.resampling import get_resampler
 from hybridslam.variants import filter_config_from_mapping
 
-from .checks import check_int, check_number, from_mapping
-from .controller import ControllerConfig
-from .dataset_source import dataset_selected
-from .odometry import NoiseConfig
-from .robot import RobotConfig
-from .sensor import SensorConfig
-from .simulate import SimConfig
-from .worlds import WorldSpec, load_world
+from hybridslam.checks import check_int, check_number, from_mapping
+from ..sim.controller import ControllerConfig
+from .sources import dataset_selected
+from ..sim.odometry import NoiseConfig
+from ..sim.robot import RobotConfig
+from ..sim.sensor import SensorConfig
+from ..sim.simulate import SimConfig
+from ..sim.worlds import WorldSpec, load_world
 
 __all__ = [
     "AppConfig",
@@ -68,8 +68,8 @@ def conf_dir(strict: bool = True) -> Path:
     exists: :class:`ConfigError`, or with ``strict=False`` the repository path (for Hydra to
     report as missing).
     """
-    here = Path(__file__).resolve().parent
-    candidates = (here / "conf", here.parent / "conf")
+    testbed = Path(__file__).resolve().parents[1]
+    candidates = (testbed / "conf", testbed.parent / "conf")
     for path in candidates:
         if (path / "config.yaml").is_file():
             return path
@@ -100,7 +100,7 @@ ControllerSchema = _schema_of(ControllerConfig, "ControllerSchema")
 
 @dataclass
 class NoiseSchema:
-    """Simulated noise (first four, see :class:`testbed.odometry.NoiseConfig`) and what the
+    """Simulated noise (first four, see :class:`testbed.sim.odometry.NoiseConfig`) and what the
     estimator assumes of it (see the module docstring)."""
 
     v_std: float = 0.3  # [m/s]

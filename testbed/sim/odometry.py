@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .checks import check_number, set_fields
+from hybridslam.checks import check_number, set_fields
 
 __all__ = ["NoiseConfig", "quantise", "encoder_odometry", "WheelOdometry"]
 

@@ -25,7 +25,7 @@ import numpy as np
 
 from hybridslam.angles import wrap_angle
 
-from .checks import check_choice, check_int, check_number, set_fields
+from hybridslam.checks import check_choice, check_int, check_number, set_fields
 
 __all__ = [
     "SensorConfig",
@@ -138,7 +138,7 @@ def add_observation_noise(ranges, bearings, range_std, bearing_std, rng: np.rand
 
 
 def scan(world, pose, cfg: SensorConfig, range_std, bearing_std, rng: np.random.Generator):
-    """Take one scan in ``world`` (a :class:`testbed.world.World`) from the true ``pose``.
+    """Take one scan in ``world`` (a :class:`testbed.sim.world.World`) from the true ``pose``.
 
     Parameters
     ----------

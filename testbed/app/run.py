@@ -9,7 +9,7 @@
 :func:`main` is the Hydra entry point; it only hands the composed config and the output
 directory to :func:`run`, which tests and scripts call directly. Known errors
 (:class:`~hybridslam.errors.HybridSlamError`) become one line on stderr and exit status 2.
-The files written are listed in ``docs/app.md`` and :mod:`testbed.outputs`.
+The files written are listed in ``docs/app.md`` and :mod:`testbed.app.outputs`.
 """
 
 from __future__ import annotations
@@ -33,8 +33,8 @@ from hybridslam.runner import OnlineRun, RunResult, resolve_noise
 from hybridslam.variants import run_variant
 
 from . import outputs
-from .app_config import Settings, build_settings, conf_dir
-from .dataset_source import episode_from_dataset
+from .config import Settings, build_settings, conf_dir
+from .sources import episode_from_dataset
 
 __all__ = ["main", "run", "ClosedLoopEstimator"]
 
@@ -53,7 +53,7 @@ REPLAYED_META = ("waypoints_reached", "waypoints_visited", "landmark_contacts")
 
 
 class ClosedLoopEstimator:
-    """The estimator interface of :func:`testbed.simulate.simulate` around an
+    """The estimator interface of :func:`testbed.sim.simulate.simulate` around an
     :class:`~hybridslam.runner.OnlineRun`: ``predict`` once per control step, ``update`` after a
     scan (observations of that step), ``pose_estimate`` to steer by.
 
@@ -160,7 +160,7 @@ def assumed_noise(s: Settings, episode: Episode | None = None):
 
 def _simulate(s: Settings):
     """Simulate; returns (episode, RunResult or None (open loop), extra metrics)."""
-    from .simulate import simulate
+    from ..sim.simulate import simulate
 
     closed = s.sim.steer_by == "estimate"
     estimator = None
@@ -227,7 +227,7 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
 
     Parameters
     ----------
-    cfg : a config composed from ``conf/config.yaml`` (see :mod:`testbed.app_config`)
+    cfg : a config composed from ``conf/config.yaml`` (see :mod:`testbed.app.config`)
     output_dir : created if missing
     overrides : the command line's overrides (decide a replay's estimator noise)
 
@@ -345,7 +345,7 @@ def _one_line(err: BaseException) -> str:
 
 @hydra.main(version_base="1.3", config_path=str(conf_dir(strict=False)), config_name="config")
 def main(cfg) -> None:
-    """Hydra entry point (``hybridslam-run``, ``python -m testbed.run``)."""
+    """Hydra entry point (``hybridslam-run``, ``python -m testbed.app.run``)."""
     hc = HydraConfig.get()
     try:
         run(cfg, hc.runtime.output_dir, hc.overrides.task)

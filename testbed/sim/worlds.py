@@ -28,7 +28,7 @@ import numpy as np
 
 from hybridslam.errors import ConfigError
 
-from .checks import check_int, check_number
+from hybridslam.checks import check_int, check_number
 
 __all__ = [
     "WORLD_CONF_DIR",
@@ -43,7 +43,7 @@ __all__ = [
 
 def _world_conf_dir() -> Path:
     # An installed wheel carries the config tree as testbed/conf; a checkout has it in conf/.
-    here = Path(__file__).resolve().parent
+    here = Path(__file__).resolve().parents[1]
     for path in (here / "conf" / "world", here.parent / "conf" / "world"):
         if path.is_dir():
             return path
@@ -346,7 +346,7 @@ def loop_waypoints(n, area, rng: np.random.Generator) -> np.ndarray:
 
 def world_to_yaml(world: WorldSpec) -> str:
     """An explicit world file for ``world`` (landmarks listed), loadable by :func:`load_world`."""
-    lines = [f"# World '{world.name}' written by testbed.worlds.world_to_yaml."]
+    lines = [f"# World '{world.name}' written by testbed.sim.worlds.world_to_yaml."]
     if world.generator:
         gen = ", ".join(f"{k}={v}" for k, v in world.generator.items())
         lines.append(f"# Generated from {world.source} with {gen}.")

@@ -22,7 +22,7 @@ import numpy as np
 
 from hybridslam.angles import wrap_angle
 
-from .checks import check_number, set_fields
+from hybridslam.checks import check_number, set_fields
 
 __all__ = ["ControllerConfig", "WaypointController", "wheel_speeds"]
 

@@ -6,7 +6,7 @@
   single-run 95 % chi-square band; the effective sample size at each observation epoch with the
   particle count M (and the resampling threshold, when given).
 
-Files are written through :func:`testbed.outputs.write_atomic`.
+Files are written through :func:`testbed.app.outputs.write_atomic`.
 """
 
 from __future__ import annotations

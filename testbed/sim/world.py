@@ -19,7 +19,7 @@ import pybullet as pb
 
 from hybridslam.errors import ConfigError
 
-from .checks import check_int
+from hybridslam.checks import check_int
 from .robot import CASTER_JOINT, WHEEL_JOINTS, RobotConfig, write_diffbot_urdf
 from .worlds import WorldSpec
 

@@ -1,0 +1,10 @@
+"""testbed.app: the Hydra app and its tools over the simulation and the library.
+
+- :mod:`testbed.app.run`        -- ``hybridslam-run``: the Hydra entry point and ``run(cfg, ...)``
+- :mod:`testbed.app.config`     -- the structured config (schemas) and ``Settings``
+- :mod:`testbed.app.sources`    -- where an episode comes from: simulate, replay or a dataset
+- :mod:`testbed.app.outputs`    -- atomic writers of metrics, CSV, TUM
+- :mod:`testbed.app.plots`      -- map and error figures (``plots_weights``: GA/PSO weights)
+- :mod:`testbed.app.report`     -- ``hybridslam-report``: the paired sweep table
+- :mod:`testbed.app.world_cli`  -- ``hybridslam-world``: render a world, write a random one
+"""
