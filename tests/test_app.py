@@ -22,13 +22,14 @@ from omegaconf import OmegaConf
 from hybridslam.episode import Episode, load_episode, save_episode
 from hybridslam.errors import ConfigError
 from hybridslam.synthetic import simulate_episode, square_world
-from testbed.app import config as app_config, outputs
+from testbed.app import config as app_config
+from testbed.app import outputs
 from testbed.app.config import build_settings, conf_dir, noise_overridden
+from testbed.app.plots import ellipse_points
+from testbed.app.run import run
 from testbed.sim.controller import ControllerConfig
 from testbed.sim.odometry import NoiseConfig
-from testbed.app.plots import ellipse_points
 from testbed.sim.robot import RobotConfig
-from testbed.app.run import run
 from testbed.sim.sensor import SensorConfig
 from testbed.sim.simulate import SimConfig
 

@@ -6,8 +6,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from hybridslam.errors import ConfigError
 from hybridslam.checks import from_mapping
+from hybridslam.errors import ConfigError
 from testbed.sim.robot import RobotConfig, diffbot_urdf
 from testbed.sim.world import World
 from testbed.sim.worlds import load_world

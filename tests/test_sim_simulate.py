@@ -5,9 +5,9 @@ import math
 import numpy as np
 import pytest
 
+from hybridslam.checks import from_mapping
 from hybridslam.episode import load_episode, save_episode
 from hybridslam.errors import ConfigError
-from hybridslam.checks import from_mapping
 from testbed.sim.simulate import (
     ControllerConfig,
     NoiseConfig,

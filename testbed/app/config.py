@@ -35,19 +35,19 @@ import numpy as np
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 
+from hybridslam.checks import check_int, check_number, from_mapping
 from hybridslam.config import FilterConfig
 from hybridslam.errors import ConfigError
 from hybridslam.resampling import get_resampler
 from hybridslam.variants import filter_config_from_mapping
 
-from hybridslam.checks import check_int, check_number, from_mapping
 from ..sim.controller import ControllerConfig
-from .sources import dataset_selected
 from ..sim.odometry import NoiseConfig
 from ..sim.robot import RobotConfig
 from ..sim.sensor import SensorConfig
 from ..sim.simulate import SimConfig
 from ..sim.worlds import WorldSpec, load_world
+from .sources import dataset_selected
 
 __all__ = [
     "AppConfig",

@@ -21,7 +21,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from hybridslam.angles import wrap_angle
-
 from hybridslam.checks import check_number, set_fields
 
 __all__ = ["ControllerConfig", "WaypointController", "wheel_speeds"]

@@ -27,9 +27,8 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
-from hybridslam.errors import ConfigError
-
 from hybridslam.checks import check_int, check_number, set_fields
+from hybridslam.errors import ConfigError
 
 __all__ = ["RobotConfig", "diffbot_urdf", "write_diffbot_urdf", "WHEEL_JOINTS", "CASTER_JOINT"]
 

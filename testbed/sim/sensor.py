@@ -24,7 +24,6 @@ from dataclasses import dataclass
 import numpy as np
 
 from hybridslam.angles import wrap_angle
-
 from hybridslam.checks import check_choice, check_int, check_number, set_fields
 
 __all__ = [

@@ -31,10 +31,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from hybridslam.checks import check_choice, check_int, check_number, set_fields
 from hybridslam.episode import Episode
 from hybridslam.errors import ConfigError
 
-from hybridslam.checks import check_choice, check_int, check_number, set_fields
 from .controller import ControllerConfig, WaypointController, wheel_speeds
 from .odometry import NoiseConfig, WheelOdometry
 from .robot import RobotConfig

@@ -17,9 +17,9 @@ from pathlib import Path
 import numpy as np
 import pybullet as pb
 
+from hybridslam.checks import check_int
 from hybridslam.errors import ConfigError
 
-from hybridslam.checks import check_int
 from .robot import CASTER_JOINT, WHEEL_JOINTS, RobotConfig, write_diffbot_urdf
 from .worlds import WorldSpec
 

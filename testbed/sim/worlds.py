@@ -26,9 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
-from hybridslam.errors import ConfigError
-
 from hybridslam.checks import check_int, check_number
+from hybridslam.errors import ConfigError
 
 __all__ = [
     "WORLD_CONF_DIR",
