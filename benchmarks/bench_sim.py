@@ -12,13 +12,14 @@ from __future__ import annotations
 import argparse
 import time
 
+from testbed.app.paths import world_path
 from testbed.sim.simulate import NoiseConfig, RobotConfig, SensorConfig, SimConfig, simulate
 from testbed.sim.worlds import load_world
 
 
 def run(world: str = "webmap", seed: int = 0) -> dict:
     """One episode; returns simulated and wall times [s] and the episode's size."""
-    spec = load_world(world)
+    spec = load_world(world_path(world))
     start = time.perf_counter()
     res = simulate(spec, RobotConfig(), SensorConfig(), NoiseConfig(), SimConfig(), seed=seed)
     wall = time.perf_counter() - start

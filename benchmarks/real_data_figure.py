@@ -25,12 +25,11 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
-import yaml  # noqa: E402
 
 from hybridslam.errors import HybridSlamError  # noqa: E402
 from hybridslam.evaluation import evaluate  # noqa: E402
 from hybridslam.variants import run_variant  # noqa: E402
-from testbed.app.sources import episode_from_dataset  # noqa: E402
+from testbed.app.sources import dataset_config, episode_from_dataset  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 # unknown association needs the sensor's own precision to tell landmarks 0.2 m apart
@@ -56,7 +55,7 @@ def main(argv=None) -> int:
     ap.add_argument("--out", default=str(REPO / "docs" / "figures" / "mrclam_map.png"))
     ap.add_argument("--seeds", type=int, default=4)
     args = ap.parse_args(argv)
-    cfg = yaml.safe_load((REPO / "conf" / "dataset" / "mrclam.yaml").read_text())
+    cfg = dataset_config("mrclam")
     cfg.update(path=args.dataset_dir, robot=1, duration_s=300.0)
     try:
         known = episode_from_dataset(cfg)

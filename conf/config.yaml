@@ -1,6 +1,6 @@
 # hybridslam-run: simulate a world with the pybullet robot (or replay an episode) and run one
 # SLAM variant over it. Types come from the `app_schema` structured config
-# (testbed/app_config.py); ranges are checked when the run starts. See docs/app.md.
+# (testbed/app/config.py); ranges are checked when the run starts. See docs/app.md.
 defaults:
   - app_schema
   - world: webmap
@@ -8,33 +8,20 @@ defaults:
   - sensor: default
   - noise: default
   - sim: default
+  - controller: default
   - variant: ga_pso_fastslam
   - dataset: none
   - _self_
 
-# Root of the simulation's noise streams; also the filter's seed.
-seed: 0
-# Path of an episode (.npz) to replay instead of simulating (world, robot, sensor and sim are
-# then unused). The estimator assumes the episode's recorded noise unless `noise` is overridden
-# on the command line.
-episode: null
-# Progress bar on stderr: null = only when stderr is a terminal.
-progress: null
-# Write map.png and errors.png.
-plots: true
-# record.weights=true: save every epoch's log weights before and after each GA/PSO stage
-# (weights.npz) and plot how the stages changed them (weights.png).
-record:
-  weights: false
-
-# Waypoint follower (testbed/controller.py).
-controller:
-  speed: 3.0            # [m/s]
-  at_waypoint: 1.0      # [m]
-  heading_gain: 2.0     # [1/s]
-  max_turn_rate: 0.5    # [rad/s]
-  max_accel: 1.0        # [m/s^2]
-  max_turn_accel: 2.0   # [rad/s^2]
+# The top-level keys (defaults in testbed.app.config.AppConfig, listed in docs/app.md):
+#   seed      root of the simulation's noise streams; also the filter's seed
+#   episode   path of an episode (.npz) to replay instead of simulating (world, robot, sensor
+#             and sim are then unused); the estimator assumes the episode's recorded noise
+#             unless `noise` is overridden on the command line
+#   progress  progress bar on stderr: null = only when stderr is a terminal
+#   plots     write map.png and errors.png
+#   record.weights  save every epoch's log weights before and after each GA/PSO stage
+#             (weights.npz) and plot how the stages changed them (weights.png)
 
 hydra:
   run:

@@ -34,7 +34,7 @@ from testbed.sim.sensor import SensorConfig
 from testbed.sim.simulate import SimConfig
 
 CONF = conf_dir()
-GROUPS = ("world", "robot", "sensor", "noise", "sim", "variant")
+GROUPS = ("world", "robot", "sensor", "noise", "sim", "controller", "variant")
 FILES = ("metrics.json", "trajectory.csv", "landmarks.csv", "groundtruth.tum", "estimate.tum",
          "map.png", "errors.png", "episode.npz")
 FINITE_KEYS = ("rmse_pose_m", "rmse_landmarks_m", "rmse_pose_aligned_m",
@@ -56,7 +56,7 @@ def options(group):
 def app(*args, cwd, check=True):
     """``python -m testbed.app.run ARGS`` importing the same testbed as this test."""
     env = dict(os.environ)
-    root = str(Path(app_config.__file__).resolve().parents[1])
+    root = str(Path(app_config.__file__).resolve().parents[2])
     env["PYTHONPATH"] = os.pathsep.join([root, env.get("PYTHONPATH", "")])
     proc = subprocess.run([sys.executable, "-m", "testbed.app.run", *args], cwd=cwd, env=env,
                           capture_output=True, text=True, timeout=300)
@@ -77,7 +77,7 @@ PAIRED = {("sensor", "unknown_association"): ["variant.association=unknown"]}
 @pytest.mark.parametrize("group,option", [(g, o) for g in GROUPS for o in options(g)])
 def test_every_option_of_every_group_composes_and_checks(group, option):
     cfg = compose_cfg(f"{group}={option}", *PAIRED.get((group, option), []))
-    data = yaml.safe_load((CONF / group / f"{option}.yaml").read_text())
+    data = yaml.safe_load((CONF / group / f"{option}.yaml").read_text()) or {}
     data.pop("defaults", None)
     node = OmegaConf.to_container(cfg[group], resolve=True)
     for key, value in data.items():

@@ -12,14 +12,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from hybridslam.baselines.common import compare_with_reference
 from hybridslam.datasets.victoria_park import gtsam_data_file, load_victoria_park
 from hybridslam.errors import ConfigError, DatasetError
 from hybridslam.evaluation import evaluate
 from hybridslam.variants import run_variant
-from testbed.app.sources import dataset_selected, episode_from_dataset
+from testbed.app.sources import dataset_config, dataset_selected, episode_from_dataset
 
 REPO = Path(__file__).resolve().parents[1]
 HAS_GTSAM = importlib.util.find_spec("gtsam") is not None
@@ -30,7 +29,7 @@ UNKNOWN_OBSERVATION_STD = [0.3, 0.03]
 
 
 def _config(**overrides) -> dict:
-    cfg = yaml.safe_load((REPO / "conf" / "dataset" / "mrclam.yaml").read_text())
+    cfg = dataset_config("mrclam")
     cfg.update(overrides)
     return cfg
 

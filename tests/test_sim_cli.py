@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from testbed.app.paths import world_path
 from testbed.app.world_cli import main
 from testbed.sim.worlds import load_world
 
@@ -19,7 +20,7 @@ def test_cli_renders_a_random_world_and_writes_loadable_yaml(tmp_path, capsys):
     printed = capsys.readouterr().out
     assert str(yaml_path) in printed
     world = load_world(yaml_path)
-    expected = load_world("random", n_landmarks=60, seed=4)
+    expected = load_world(world_path("random"), n_landmarks=60, seed=4)
     assert world.n_landmarks == 60
     np.testing.assert_allclose(world.landmarks, expected.landmarks, atol=1e-6)
     np.testing.assert_allclose(world.waypoints, expected.waypoints, atol=1e-6)

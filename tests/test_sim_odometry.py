@@ -7,6 +7,7 @@ import pytest
 
 from hybridslam.angles import wrap_angle
 from hybridslam.errors import ConfigError
+from testbed.app.paths import world_path
 from testbed.sim.odometry import NoiseConfig, WheelOdometry, encoder_odometry, quantise
 from testbed.sim.robot import RobotConfig
 from testbed.sim.simulate import SensorConfig, SimConfig, simulate
@@ -64,8 +65,8 @@ def test_noise_config_covariances_and_ranges():
 @pytest.mark.sim
 def test_noise_free_odometry_drift_over_a_loop_is_small():
     zero = NoiseConfig(v_std=0.0, omega_std=0.0, range_std=0.0, bearing_std=0.0)
-    result = simulate(load_world("simple"), RobotConfig(), SensorConfig(), zero, SimConfig(),
-                      seed=0)
+    result = simulate(load_world(world_path("simple")), RobotConfig(), SensorConfig(), zero,
+                      SimConfig(), seed=0)
     ep = result.episode
     assert result.waypoints_reached
     est = dead_reckon(ep.initial_pose, ep.odometry, ep.control_dt)

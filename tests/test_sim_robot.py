@@ -8,6 +8,7 @@ import pytest
 
 from hybridslam.checks import from_mapping
 from hybridslam.errors import ConfigError
+from testbed.app.paths import world_path
 from testbed.sim.robot import RobotConfig, diffbot_urdf
 from testbed.sim.world import World
 from testbed.sim.worlds import load_world
@@ -69,7 +70,7 @@ def test_unknown_robot_key_is_an_error():
 def test_base_frame_is_the_axle_midpoint(tmp_path, track):
     cfg = RobotConfig(track_width=track)
     with World() as w:
-        w.build(load_world("simple", start_pose=[2.0, -1.0, 0.7]), cfg, tmp_path)
+        w.build(load_world(world_path("simple"), start_pose=[2.0, -1.0, 0.7]), cfg, tmp_path)
         w.settle(0.5)
         wheels = w.link_positions()
         left, right = wheels["left_wheel_joint"], wheels["right_wheel_joint"]
@@ -87,7 +88,7 @@ def test_base_frame_is_the_axle_midpoint(tmp_path, track):
 def test_caster_rolls_freely_and_wheels_drive_forward(tmp_path):
     cfg = RobotConfig()
     with World() as w:
-        w.build(load_world("simple"), cfg, tmp_path)
+        w.build(load_world(world_path("simple")), cfg, tmp_path)
         w.settle(0.2)
         speed = 1.5  # [m/s], reached after a 1 m/s^2 ramp as the controller does
         for k in range(80):  # 2 s

@@ -8,6 +8,7 @@ import pytest
 from hybridslam.checks import from_mapping
 from hybridslam.episode import load_episode, save_episode
 from hybridslam.errors import ConfigError
+from testbed.app.paths import world_path
 from testbed.sim.simulate import (
     ControllerConfig,
     NoiseConfig,
@@ -23,7 +24,7 @@ pytestmark = pytest.mark.sim
 
 
 def run(seed=7, **kw):
-    args = dict(world=load_world("simple"), robot=RobotConfig(), sensor=SensorConfig(),
+    args = dict(world=load_world(world_path("simple")), robot=RobotConfig(), sensor=SensorConfig(),
                 noise=NoiseConfig(), sim=SimConfig(), seed=seed)
     args.update(kw)
     return simulate(**args)
@@ -40,7 +41,7 @@ def test_robot_reaches_every_waypoint_without_contact(result):
     assert result.landmark_contacts == 0 and result.landmarks_touched == []
     assert np.all(result.arrival_errors_m < 1.0)
     truth = result.episode.truth_pose
-    for wp in load_world("simple").waypoints:
+    for wp in load_world(world_path("simple")).waypoints:
         assert np.min(np.hypot(*(truth[:, :2] - wp).T)) < 1.0
     assert result.physics_wall_s > 0 and result.sensing_wall_s > 0 and result.control_wall_s > 0
 
@@ -59,7 +60,7 @@ def test_episode_fields_follow_the_contract(result):
     np.testing.assert_allclose(ep.odometry_cov, NoiseConfig().odometry_cov)
     np.testing.assert_allclose(ep.observation_cov, NoiseConfig().observation_cov)
     np.testing.assert_allclose(ep.initial_pose, [0, 0, 0], atol=1e-3)
-    np.testing.assert_array_equal(ep.landmarks, load_world("simple").landmarks)
+    np.testing.assert_array_equal(ep.landmarks, load_world(world_path("simple")).landmarks)
     assert ep.meta["world"]["name"] == "simple" and ep.meta["seed"] == 7
     assert ep.meta["config"]["robot"]["track_width"] == RobotConfig().track_width
     # Mean speed near the 3 m/s set point (slower in turns).

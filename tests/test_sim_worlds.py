@@ -4,14 +4,15 @@ import numpy as np
 import pytest
 
 from hybridslam.errors import ConfigError
+from testbed.app.paths import world_names, world_path
 from testbed.sim.robot import RobotConfig
 from testbed.sim.world import World
-from testbed.sim.worlds import _segment_distance, load_world, world_names, world_to_yaml
+from testbed.sim.worlds import _segment_distance, load_world, world_to_yaml
 
 
 def test_the_three_world_files_load():
     assert {"webmap", "simple", "random"} <= set(world_names())
-    web = load_world("webmap")
+    web = load_world(world_path("webmap"))
     assert web.landmarks.shape == (35, 2) and web.waypoints.shape == (17, 2)
     assert web.loops == 2
     np.testing.assert_array_equal(web.landmark_ids, np.arange(35))
@@ -20,7 +21,7 @@ def test_the_three_world_files_load():
     np.testing.assert_allclose(web.waypoints[0], [12.649533, -41.588785])
     np.testing.assert_allclose(web.waypoints[-1], [-17.568536, -51.557632])
     np.testing.assert_array_equal(web.start_pose, [0.0, 0.0, 0.0])
-    simple = load_world("simple")
+    simple = load_world(world_path("simple"))
     assert simple.landmarks.shape == (3, 2) and simple.waypoints.shape == (4, 2)
 
 
@@ -32,9 +33,9 @@ def test_a_hydra_style_mapping_loads():
 
 
 def test_random_world_is_seeded_and_keeps_its_route_clear():
-    a = load_world("random", n_landmarks=1000, seed=5)
-    b = load_world("random", n_landmarks=1000, seed=5)
-    c = load_world("random", n_landmarks=1000, seed=6)
+    a = load_world(world_path("random"), n_landmarks=1000, seed=5)
+    b = load_world(world_path("random"), n_landmarks=1000, seed=5)
+    c = load_world(world_path("random"), n_landmarks=1000, seed=6)
     assert a.landmarks.shape == (1000, 2)
     np.testing.assert_array_equal(a.landmarks, b.landmarks)
     np.testing.assert_array_equal(a.waypoints, b.waypoints)
@@ -49,13 +50,13 @@ def test_random_world_is_seeded_and_keeps_its_route_clear():
 
 
 def test_density_rescales_the_area():
-    spec = load_world("random", n_landmarks=50, density=0.01)
+    spec = load_world(world_path("random"), n_landmarks=50, density=0.01)
     area = spec.generator["area"]
     assert area[0] * area[1] == pytest.approx(50 / 0.01)
 
 
 def test_world_to_yaml_round_trips(tmp_path):
-    spec = load_world("random", n_landmarks=40, seed=2)
+    spec = load_world(world_path("random"), n_landmarks=40, seed=2)
     path = tmp_path / "edited.yaml"
     path.write_text(world_to_yaml(spec))
     back = load_world(path)
@@ -89,17 +90,17 @@ def test_bad_world_files_name_the_key_and_the_file(tmp_path, text, match):
 
 def test_unknown_world_name_lists_the_known_ones():
     with pytest.raises(ConfigError, match="webmap"):
-        load_world("no_such_world")
+        world_path("no_such_world")
 
 
 def test_crowded_random_world_is_a_clear_error():
     with pytest.raises(ConfigError, match="cannot place"):
-        load_world("random", n_landmarks=500, area=[20.0, 20.0])
+        load_world(world_path("random"), n_landmarks=500, area=[20.0, 20.0])
 
 
 @pytest.mark.sim
 def test_a_1000_landmark_world_builds_with_mapped_ids(tmp_path):
-    spec = load_world("random", n_landmarks=1000, seed=1)
+    spec = load_world(world_path("random"), n_landmarks=1000, seed=1)
     with World() as w:
         w.build(spec, RobotConfig(), tmp_path)
         assert w.landmark_bodies.shape == (1000,)
@@ -112,3 +113,11 @@ def test_a_1000_landmark_world_builds_with_mapped_ids(tmp_path):
         pos = [pb.getBasePositionAndOrientation(int(b), physicsClientId=w.client)[0]
                for b in w.landmark_bodies[[0, 499, 999]]]
         np.testing.assert_allclose(np.asarray(pos)[:, :2], spec.landmarks[[0, 499, 999]])
+
+
+def test_load_world_takes_a_path_not_a_name(tmp_path, monkeypatch):
+    """The simulation never looks names up in the config tree: that is the app's job."""
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ConfigError, match="world file 'simple' does not exist"):
+        load_world("simple")
+    assert load_world(world_path("simple")).source.endswith("conf/world/simple.yaml")

@@ -14,6 +14,7 @@ import yaml
 
 from hybridslam.evaluation import evaluate
 from hybridslam.variants import run_variant
+from testbed.app.paths import world_path
 from testbed.sim.simulate import NoiseConfig, RobotConfig, SensorConfig, SimConfig, simulate
 from testbed.sim.worlds import load_world
 
@@ -24,8 +25,8 @@ VARIANT_DIR = Path(__file__).resolve().parents[1] / "conf" / "variant"
 
 @pytest.fixture(scope="module")
 def episode():
-    return simulate(world=load_world("simple"), robot=RobotConfig(), sensor=SensorConfig(),
-                    noise=NoiseConfig(), sim=SimConfig(), seed=7).episode
+    return simulate(world=load_world(world_path("simple")), robot=RobotConfig(),
+                    sensor=SensorConfig(), noise=NoiseConfig(), sim=SimConfig(), seed=7).episode
 
 
 def _run(episode, name, seed=0):

@@ -1,6 +1,8 @@
 # Victoria Park (gtsam's victoria_park.txt; docs/real_data.md): odometry increments and tree
-# sightings with known ids, no ground truth. `path: null` finds the file in the installed gtsam
-# wheel (pip install hybridslam[smoothing]).
+# sightings with known ids, no ground truth. The keys are hybridslam.datasets.VictoriaParkOptions:
+# `path` (default null) finds the file in the installed gtsam wheel (pip install
+# hybridslam[smoothing]).
 #   hybridslam-run dataset=victoria_park variant=ekf_slam
-name: victoria_park
-path: null
+defaults:
+  - victoria_park_schema
+  - _self_

@@ -5,7 +5,9 @@ Localization and Mapping Dataset", IJRR 30(8):969-974, 2011. Download (9 dataset
 each): http://asrl.utias.utoronto.ca/datasets/mrclam/ . The files are never copied into this
 repository; :func:`load_mrclam` reads them where the user unpacked them.
 
-The contract: ``load_mrclam(dataset_dir, robot) -> (Episode, LoadReport)``.
+The contract: ``load_mrclam(dataset_dir, robot) -> (Episode, LoadReport)``; its options, and
+where to find the folder, are :class:`MrclamOptions` (the app's ``dataset=mrclam`` schema is
+derived from it).
 
 Files of one dataset folder (whitespace separated, header lines start with ``#``):
 
@@ -45,17 +47,19 @@ from __future__ import annotations
 
 import os
 import warnings
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
 from ..angles import wrap_angle
+from ..checks import check_int, set_fields
 from ..episode import Episode
 from ..errors import ConfigError, DatasetError
 
 __all__ = [
     "DOWNLOAD_URL",
     "LoadReport",
+    "MrclamOptions",
     "MrclamRaw",
     "ODOMETRY_STD",
     "OBSERVATION_STD",
@@ -250,16 +254,67 @@ def _std_pair(name: str, value) -> np.ndarray:
     return arr
 
 
+@dataclass(frozen=True)
+class MrclamOptions:
+    """Which MRCLAM recording to load and how: the keyword defaults of :func:`load_mrclam`
+    (written here once) plus where the dataset is.
+
+    Attributes
+    ----------
+    path : a folder holding ``datasetN/`` folders, or a dataset folder itself (required to load)
+    dataset : N of the ``datasetN`` folder under ``path`` (unused when ``path`` is one)
+    robot : 1-5
+    start_s, duration_s, hide_ids, odometry_std, observation_std, time_shift_s,
+    gain_correction : see :func:`load_mrclam`
+    """
+
+    path: str | None = None
+    dataset: int = 6
+    robot: int = 1
+    start_s: float = 0.0
+    duration_s: float | None = None
+    hide_ids: bool = False
+    odometry_std: tuple[float, float] = ODOMETRY_STD
+    observation_std: tuple[float, float] = OBSERVATION_STD
+    time_shift_s: float = 0.0
+    gain_correction: tuple[float, float] = (1.0, 1.0)
+
+    def __post_init__(self):
+        if isinstance(self.dataset, bool) or not isinstance(self.dataset, int):
+            raise ConfigError(f"dataset.dataset must be a dataset number (1-9), "
+                              f"got {self.dataset!r}")
+        set_fields(self, robot=check_int("dataset", "robot", self.robot, lo=1))
+        for name in ("odometry_std", "observation_std", "gain_correction"):
+            value = getattr(self, name)
+            if isinstance(value, list):  # what a YAML file or OmegaConf gives
+                set_fields(self, **{name: tuple(value)})
+
+    def load(self) -> Episode:
+        """Find the dataset folder (:func:`locate_dataset`) and load :attr:`robot` from it;
+        ``meta['world_name']`` names the recording (``mrclam-dataset6-robot1``) and
+        ``meta['load_report']`` holds the :class:`LoadReport` as a dict."""
+        if self.path in (None, ""):
+            raise ConfigError("MRCLAM option 'path' is required: a folder holding dataset6/ "
+                              "(etc.) or a dataset folder")
+        folder = locate_dataset(os.path.expanduser(str(self.path)), self.dataset)
+        window = {f.name: getattr(self, f.name) for f in fields(self)
+                  if f.name not in ("path", "dataset", "robot")}
+        episode, report = load_mrclam(folder, self.robot, **window)
+        episode.meta["world_name"] = f"mrclam-{os.path.basename(folder)}-robot{self.robot}"
+        episode.meta["load_report"] = report.as_dict()
+        return episode
+
+
 def load_mrclam(
     dataset_dir: str | os.PathLike,
     robot: int,
-    start_s: float = 0.0,
-    duration_s: float | None = None,
-    hide_ids: bool = False,
-    odometry_std=ODOMETRY_STD,
-    observation_std=OBSERVATION_STD,
-    time_shift_s: float = 0.0,
-    gain_correction=(1.0, 1.0),
+    start_s: float = MrclamOptions.start_s,
+    duration_s: float | None = MrclamOptions.duration_s,
+    hide_ids: bool = MrclamOptions.hide_ids,
+    odometry_std=MrclamOptions.odometry_std,
+    observation_std=MrclamOptions.observation_std,
+    time_shift_s: float = MrclamOptions.time_shift_s,
+    gain_correction=MrclamOptions.gain_correction,
 ) -> tuple[Episode, LoadReport]:
     """Load one robot of one MRCLAM dataset folder as an :class:`~hybridslam.episode.Episode`.
 

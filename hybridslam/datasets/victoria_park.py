@@ -5,7 +5,8 @@ through a park whose tree trunks are the landmarks; gtsam's copy is preprocessed
 increments and landmark sightings with ids already associated. There is no ground truth, so
 maps are compared with the smoothing solution (``benchmarks/victoria_park.py``).
 
-The contract: ``load_victoria_park(path) -> Episode``. Lines (whitespace separated)::
+The contract: ``load_victoria_park(path) -> Episode`` (:class:`VictoriaParkOptions` holds the
+one option, for the app's ``dataset=victoria_park``). Lines (whitespace separated)::
 
     ODOMETRY i j dx dy dtheta c_xx c_xy c_xt c_yy c_yt c_tt
     LANDMARK i l lx ly v_xx v_xy v_yy
@@ -38,13 +39,14 @@ from __future__ import annotations
 import importlib.util
 import math
 import os
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..episode import Episode
 from ..errors import DatasetError
 
-__all__ = ["gtsam_data_file", "load_victoria_park"]
+__all__ = ["VictoriaParkOptions", "gtsam_data_file", "load_victoria_park"]
 
 _FIELDS = {"ODOMETRY": 12, "LANDMARK": 8}
 
@@ -157,3 +159,22 @@ def load_victoria_park(path: str | os.PathLike | None = None) -> Episode:
             "landmark_id": "the file's landmark id",
         },
     )
+
+
+@dataclass(frozen=True)
+class VictoriaParkOptions:
+    """Which Victoria Park file to load.
+
+    Attributes
+    ----------
+    path : the file; None (or empty) finds it in the installed gtsam wheel
+    """
+
+    path: str | None = None
+
+    def load(self) -> Episode:
+        """The episode; ``meta['world_name']`` is ``victoria_park``."""
+        path = None if self.path in (None, "") else os.path.expanduser(self.path)
+        episode = load_victoria_park(path)
+        episode.meta["world_name"] = "victoria_park"
+        return episode

@@ -1,42 +1,53 @@
-"""Typed schemas of the ``hybridslam-run`` config tree, and where that tree lives.
+"""Typed schemas of the ``hybridslam-run`` config tree, and the run's checked ``Settings``.
 
 Hydra composes ``conf/config.yaml`` over the groups ``world``, ``robot``, ``sensor``, ``noise``,
-``sim`` and ``variant`` onto :class:`AppConfig`, which this module registers in Hydra's
-ConfigStore as ``app_schema``. The schemas give *types*: ``robot.track_width=abc`` or an
-unknown key like ``robot.trackwidth=1`` fails at composition. *Ranges* are checked when
-:func:`build_settings` turns the composed config into the simulator's and estimator's own
-config objects (:class:`testbed.sim.robot.RobotConfig`, :class:`hybridslam.config.FilterConfig`,
-...), which raise :class:`~hybridslam.errors.ConfigError` naming the key, value and unit.
+``sim``, ``controller``, ``variant`` and ``dataset`` onto :class:`AppConfig`, which this module
+registers in Hydra's ConfigStore as ``app_schema``. The schemas give *types*:
+``robot.track_width=abc`` or an unknown key like ``robot.trackwidth=1`` fails at composition.
+*Ranges* are checked when :func:`build_settings` turns the composed config into the simulator's
+and estimator's own config objects (:class:`testbed.sim.robot.RobotConfig`,
+:class:`hybridslam.config.FilterConfig`, ...), which raise
+:class:`~hybridslam.errors.ConfigError` naming the key, value and unit.
+
+One source per fact: every schema is *derived* from the dataclass that uses the values
+(:func:`schema_of`), so field names, types and defaults are written once, in that dataclass;
+the group files ``conf/*/default.yaml`` hold no values (docs/app.md lists the defaults, and
+``hybridslam-run --cfg job`` prints the composed config).
+
+=================  ==========================================================================
+group              schema derived from
+=================  ==========================================================================
+``robot``          :class:`testbed.sim.robot.RobotConfig`
+``sensor``         :class:`testbed.sim.sensor.SensorConfig`
+``noise``          :class:`testbed.sim.odometry.NoiseConfig` + :class:`.noise.FilterNoiseOptions`
+``sim``            :class:`testbed.sim.simulate.SimConfig`
+``controller``     :class:`testbed.sim.controller.ControllerConfig`
+``dataset``        :class:`hybridslam.datasets.MrclamOptions`, ``VictoriaParkOptions``
+                   (``dataset/NAME_schema``, named in each group file's defaults list)
+=================  ==========================================================================
 
 Two nodes are deliberately loose: ``world`` (explicit landmark lists or generator keys, checked
 by :func:`testbed.sim.worlds.load_world`) and ``variant`` (particle-filter keys, soft-computing
 ``stages`` or a baseline's own ``kind`` and keys, checked by
-:func:`hybridslam.variants.filter_config_from_mapping` and the baseline runners).
-
-The estimator's noise
----------------------
-``noise`` sets the simulated odometry and sensor noise, and by default the estimator assumes the
-same: ``estimator cov = filter_inflation * floor(nominal cov)``, where ``floor`` raises each
-standard deviation to at least ``filter_min_*_std`` (a noise-free simulation still has
-encoder quantisation and wheel slip, and a filter needs positive definite covariances). The
-variant's ``odometry_cov_scale`` / ``observation_cov_scale`` multiply on top.
+:func:`hybridslam.variants.filter_config_from_mapping` and the baseline runners). The noise
+the estimator assumes is :mod:`testbed.app.noise`.
 """
 
 from __future__ import annotations
 
-import math
+import dataclasses
 import typing
 from collections.abc import Iterable
 from dataclasses import dataclass, field, fields, make_dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 
-from hybridslam.checks import check_int, check_number, from_mapping
+from hybridslam.checks import check_int, from_mapping
 from hybridslam.config import FilterConfig
+from hybridslam.datasets import DATASETS
 from hybridslam.errors import ConfigError
 from hybridslam.resampling import get_resampler
 from hybridslam.variants import filter_config_from_mapping
@@ -47,6 +58,8 @@ from ..sim.robot import RobotConfig
 from ..sim.sensor import SensorConfig
 from ..sim.simulate import SimConfig
 from ..sim.worlds import WorldSpec, load_world
+from .noise import EstimatorNoise, FilterNoiseOptions, noise_overridden
+from .paths import conf_dir
 from .sources import dataset_selected
 
 __all__ = [
@@ -57,61 +70,42 @@ __all__ = [
     "conf_dir",
     "noise_overridden",
     "register_schemas",
+    "schema_of",
 ]
 
 
-def conf_dir(strict: bool = True) -> Path:
-    """The config tree: ``testbed/conf`` in an installed wheel, else the repository's ``conf/``.
-
-    The repository keeps one copy, in ``conf/``; the build copies it into the wheel as
-    ``testbed/conf`` (see ``setup.py``), so that a non-editable install finds it. If neither
-    exists: :class:`ConfigError`, or with ``strict=False`` the repository path (for Hydra to
-    report as missing).
-    """
-    testbed = Path(__file__).resolve().parents[1]
-    candidates = (testbed / "conf", testbed.parent / "conf")
-    for path in candidates:
-        if (path / "config.yaml").is_file():
-            return path
-    if not strict:
-        return candidates[1]
-    raise ConfigError(
-        "the Hydra config tree (config.yaml) is in neither "
-        + " nor ".join(f"'{p}'" for p in candidates)
-        + "; reinstall the package, or run from a checkout of the repository"
-    )
+def _schema_field(f: dataclasses.Field, hints: dict):
+    kind, default = hints[f.name], f.default
+    if default is dataclasses.MISSING:
+        return f.name, kind, field(default_factory=f.default_factory)
+    if isinstance(default, tuple):  # OmegaConf has no tuples: a list, one default per schema
+        return f.name, list[float], field(default_factory=lambda d=default: list(d))
+    return f.name, kind, field(default=default)
 
 
-def _schema_of(config_cls, name: str):
-    """A mutable copy of a simulator config dataclass as a Hydra schema: the same field names,
-    types and defaults, so that the two never drift apart. (The config classes themselves are
-    frozen, which Hydra would turn into read-only nodes that overrides cannot set.) Ranges stay
-    with the config class, checked when :func:`build_settings` builds it."""
-    hints = typing.get_type_hints(config_cls)
-    return make_dataclass(name, [(f.name, hints[f.name], field(default=f.default))
-                                 for f in fields(config_cls)])
+def schema_of(name: str, *config_classes, extra: tuple = ()):
+    """A mutable dataclass with the fields of ``config_classes`` (names, types and defaults),
+    plus ``extra`` ``(name, type, field)`` entries, as a Hydra schema, so that the config class
+    and the schema never drift apart. (The config classes themselves are frozen, which Hydra
+    would turn into read-only nodes that overrides cannot set.) Ranges stay with the config
+    classes, checked when :func:`build_settings` builds them."""
+    specs = list(extra)
+    for cls in config_classes:
+        hints = typing.get_type_hints(cls)
+        specs += [_schema_field(f, hints) for f in fields(cls)]
+    return make_dataclass(name, specs)
 
 
-RobotSchema = _schema_of(RobotConfig, "RobotSchema")
-SensorSchema = _schema_of(SensorConfig, "SensorSchema")
-SimSchema = _schema_of(SimConfig, "SimSchema")
-ControllerSchema = _schema_of(ControllerConfig, "ControllerSchema")
-
-
-@dataclass
-class NoiseSchema:
-    """Simulated noise (first four, see :class:`testbed.sim.odometry.NoiseConfig`) and what the
-    estimator assumes of it (see the module docstring)."""
-
-    v_std: float = 0.3  # [m/s]
-    omega_std: float = math.radians(3.0)  # [rad/s]
-    range_std: float = 0.1  # [m]
-    bearing_std: float = math.radians(1.0)  # [rad]
-    filter_inflation: float = 1.0  # factor on both estimator covariances
-    filter_min_v_std: float = 0.02  # [m/s]
-    filter_min_omega_std: float = 0.01  # [rad/s]
-    filter_min_range_std: float = 0.01  # [m]
-    filter_min_bearing_std: float = 0.002  # [rad]
+RobotSchema = schema_of("RobotSchema", RobotConfig)
+SensorSchema = schema_of("SensorSchema", SensorConfig)
+NoiseSchema = schema_of("NoiseSchema", NoiseConfig, FilterNoiseOptions)
+SimSchema = schema_of("SimSchema", SimConfig)
+ControllerSchema = schema_of("ControllerSchema", ControllerConfig)
+# one schema per loader of hybridslam.datasets.DATASETS, stored as dataset/NAME_schema
+DATASET_SCHEMAS = {
+    name: schema_of(f"{cls.__name__}Schema", cls, extra=(("name", str, field(default=name)),))
+    for name, cls in DATASETS.items()
+}
 
 
 @dataclass
@@ -151,44 +145,6 @@ class AppConfig:
 
 
 @dataclass(frozen=True)
-class EstimatorNoise:
-    """What the estimator assumes; see the module docstring.
-
-    Attributes
-    ----------
-    inflation : factor on both covariances
-    min_std : (4,) floors of ``[v, omega, range, bearing]`` [m/s, rad/s, m, rad]
-    odometry_from_config, observation_from_config : take the ``noise`` config's covariance even
-        when a replayed episode records its own (the command line overrode ``noise``)
-    """
-
-    inflation: float
-    min_std: tuple
-    odometry_from_config: bool = True
-    observation_from_config: bool = True
-
-    def covariances(self, noise: NoiseConfig, episode=None):
-        """(odometry_cov (2, 2), observation_cov (2, 2), sources dict) for the filter.
-
-        ``episode``: a replayed episode, whose recorded covariances are used unless the command
-        line overrode the noise (or the episode has none).
-        """
-        out, sources = [], {}
-        for kind, nominal, floor in (
-            ("odometry", noise.odometry_cov, self.min_std[:2]),
-            ("observation", noise.observation_cov, self.min_std[2:]),
-        ):
-            recorded = None if episode is None else getattr(episode, f"{kind}_cov")
-            use_config = recorded is None or getattr(self, f"{kind}_from_config")
-            cov = np.array(nominal if use_config else recorded, dtype=float)
-            sources[kind] = "config" if use_config else "episode"
-            # raise each variance to its floor; adding a diagonal keeps the matrix PD
-            cov = cov + np.diag(np.maximum(np.square(floor) - np.diag(cov), 0.0))
-            out.append(self.inflation * cov)
-        return out[0], out[1], sources
-
-
-@dataclass(frozen=True)
 class Settings:
     """A composed config turned into the objects the run uses, every range checked.
 
@@ -212,19 +168,13 @@ class Settings:
     plots: bool
     record_weights: bool
 
-
-_ODOMETRY_KEYS = {"noise", "noise.v_std", "noise.omega_std"}
-_OBSERVATION_KEYS = {"noise", "noise.range_std", "noise.bearing_std"}
-
-
-def noise_overridden(overrides: Iterable[str]) -> tuple[bool, bool]:
-    """Whether command-line ``overrides`` set the odometry noise and the observation noise
-    (``noise=NAME`` sets both; ``noise.v_std=...`` the odometry one, ...)."""
-    from hydra.core.override_parser.overrides_parser import OverridesParser
-
-    keys = {o.key_or_group.lstrip("+~") for o in OverridesParser.create().parse_overrides(
-        list(overrides))}
-    return bool(keys & _ODOMETRY_KEYS), bool(keys & _OBSERVATION_KEYS)
+    @property
+    def mode(self) -> str:
+        """The episode source (:data:`testbed.app.sources.SOURCES`): ``dataset``, ``replay``
+        or ``simulate``."""
+        if self.dataset is not None:
+            return "dataset"
+        return "replay" if self.episode is not None else "simulate"
 
 
 def _plain(node) -> dict:
@@ -242,15 +192,9 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
     seed = check_int("config", "seed", cfg.seed, lo=0)
     episode = None if cfg.episode in (None, "") else Path(str(cfg.episode)).expanduser()
     n = _plain(cfg.noise)
-    filter_keys = [k for k in n if k.startswith("filter_")]
+    filter_keys = {f.name for f in fields(FilterNoiseOptions)}
     noise = from_mapping(NoiseConfig, {k: v for k, v in n.items() if k not in filter_keys})
-    floors = tuple(
-        check_number("noise", f"filter_min_{q}_std", n[f"filter_min_{q}_std"], lo=0.0,
-                     lo_open=True, unit=u)
-        for q, u in (("v", "m/s"), ("omega", "rad/s"), ("range", "m"), ("bearing", "rad"))
-    )
-    inflation = check_number("noise", "filter_inflation", n["filter_inflation"], lo=0.0,
-                             lo_open=True)
+    assumed = from_mapping(FilterNoiseOptions, {k: v for k, v in n.items() if k in filter_keys})
     odo_cfg, obs_cfg = noise_overridden(overrides)
     sim = from_mapping(SimConfig, _plain(cfg.sim))
     sensor = from_mapping(SensorConfig, _plain(cfg.sensor))
@@ -296,7 +240,8 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         controller=from_mapping(ControllerConfig, _plain(cfg.controller)),
         variant=variant,
         filter_config=filter_config,
-        estimator_noise=EstimatorNoise(inflation, floors, odo_cfg, obs_cfg),
+        estimator_noise=EstimatorNoise(assumed.filter_inflation, assumed.min_std, odo_cfg,
+                                       obs_cfg),
         progress=cfg.progress,
         plots=bool(cfg.plots),
         record_weights=_record_weights(cfg, filter_config),
@@ -312,8 +257,13 @@ def _record_weights(cfg, filter_config) -> bool:
 
 
 def register_schemas() -> None:
-    """Store :class:`AppConfig` as ``app_schema`` (the first entry of config.yaml's defaults)."""
-    ConfigStore.instance().store(name="app_schema", node=AppConfig)
+    """Store :class:`AppConfig` as ``app_schema`` (the first entry of config.yaml's defaults)
+    and each dataset schema as ``dataset/NAME_schema`` (the first entry of
+    ``conf/dataset/NAME.yaml``'s defaults)."""
+    cs = ConfigStore.instance()
+    cs.store(name="app_schema", node=AppConfig)
+    for name, schema in DATASET_SCHEMAS.items():
+        cs.store(group="dataset", name=f"{name}_schema", node=schema)
 
 
 register_schemas()

@@ -14,29 +14,30 @@ The files written are listed in ``docs/app.md`` and :mod:`testbed.app.outputs`.
 
 from __future__ import annotations
 
-import math
 import os
 import sys
 import time
 from collections.abc import Iterable
 from pathlib import Path
-from types import SimpleNamespace
 
 import hydra
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
 
-from hybridslam.episode import Episode, load_episode, save_episode
+from hybridslam.episode import Episode, save_episode
 from hybridslam.errors import HybridSlamError
 from hybridslam.evaluation import evaluate
-from hybridslam.runner import OnlineRun, RunResult, resolve_noise
+from hybridslam.runner import RunResult
 from hybridslam.variants import run_variant
 
 from . import outputs
-from .config import Settings, build_settings, conf_dir
-from .sources import episode_from_dataset
+from .config import Settings, build_settings
+from .noise import assumed_noise
+from .paths import conf_dir
+from .progress import Bar, progress_enabled
+from .sources import SOURCES
 
-__all__ = ["main", "run", "ClosedLoopEstimator"]
+__all__ = ["main", "run"]
 
 SUMMARY_KEYS = (
     ("steps", "{:d}"), ("sim_time_s", "{:.1f}"), ("rmse_pose_m", "{:.3f}"),
@@ -48,158 +49,6 @@ SUMMARY_KEYS = (
     ("physics_wall_s", "{:.2f}"), ("sensing_wall_s", "{:.2f}"), ("filter_wall_s", "{:.2f}"),
     ("total_wall_s", "{:.2f}"),
 )
-
-REPLAYED_META = ("waypoints_reached", "waypoints_visited", "landmark_contacts")
-
-
-class ClosedLoopEstimator:
-    """The estimator interface of :func:`testbed.sim.simulate.simulate` around an
-    :class:`~hybridslam.runner.OnlineRun`: ``predict`` once per control step, ``update`` after a
-    scan (observations of that step), ``pose_estimate`` to steer by.
-
-    The filter starts at ``initial_pose``; if the simulator calls ``start(pose)`` with the
-    settled pose before step 0, it starts there instead, so that a replay of the episode (which
-    starts at ``episode.initial_pose``) reproduces the closed-loop numbers exactly.
-    """
-
-    def __init__(self, config, initial_pose, odometry_cov, observation_cov, seed: int):
-        self._args = (config, odometry_cov, observation_cov, int(seed))
-        self._initial_pose = np.asarray(initial_pose, dtype=float)
-        self.online: OnlineRun | None = None
-        self.step = -1
-
-    @property
-    def initial_pose(self) -> np.ndarray:
-        """(3,) the pose the filter started from [m, m, rad]."""
-        return self._initial_pose.copy()
-
-    def start(self, initial_pose) -> None:
-        config, odo, obs, seed = self._args
-        self._initial_pose = np.asarray(initial_pose, dtype=float)
-        self.online = OnlineRun(config, self._initial_pose, odo, obs, seed)
-        self.step = -1
-
-    def predict(self, odometry_row, dt) -> None:
-        """odometry_row : (2,) [m/s, rad/s]; dt : [s]."""
-        if self.online is None:
-            self.start(self._initial_pose)
-        self.step += 1
-        self.online.advance(np.asarray(odometry_row, float)[None], np.asarray([dt], float))
-
-    def update(self, obs_range, obs_bearing, obs_id) -> None:
-        """The scan after the latest step: (J,) [m], (J,) [rad], (J,) ids (-1 unknown)."""
-        z = np.column_stack([np.asarray(obs_range, float), np.asarray(obs_bearing, float)])
-        self.online.observe(self.step, z, np.asarray(obs_id, dtype=np.int64))
-
-    def pose_estimate(self) -> np.ndarray:
-        """(3,) [m, m, rad]"""
-        if self.online is None or self.step < 0:
-            return self._initial_pose.copy()
-        return self.online.pose_estimate()
-
-    def finish(self, total_wall_s: float, obs_true_id=None) -> RunResult:
-        """The run's result; ``obs_true_id`` (J,) of every observation passed to ``update``
-        lets an unknown-association filter score its association."""
-        if self.online is None:
-            self.start(self._initial_pose)
-        return self.online.finish(total_wall_s, obs_true_id=obs_true_id)
-
-
-def _progress_enabled(setting) -> bool:
-    return sys.stderr.isatty() if setting is None else bool(setting)
-
-
-def _expected_steps(s: Settings) -> int:
-    """Control steps of the route at the set speed (the progress bar's total; a guess)."""
-    w = s.world
-    route = np.vstack([w.start_pose[:2], np.tile(w.waypoints, (w.loops, 1))])
-    length = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))
-    cap = int(math.ceil(s.sim.max_duration_s * s.sim.control_hz))
-    return max(1, min(cap, int(length / s.controller.speed * s.sim.control_hz)))
-
-
-class _Bar:
-    """A tqdm bar on stderr over control steps, or nothing."""
-
-    def __init__(self, enabled: bool, total: int, desc: str):
-        self.bar = None
-        if enabled:
-            from tqdm import tqdm
-
-            self.bar = tqdm(total=total, desc=desc, unit="step", file=sys.stderr,
-                            dynamic_ncols=True, leave=False)
-
-    def __call__(self, step: int, total: int) -> None:
-        if step > self.bar.total:
-            self.bar.total = step if step == total else step + 1
-        self.bar.update(step - self.bar.n)
-
-    @property
-    def callback(self):
-        return self if self.bar is not None else None
-
-    def close(self):
-        if self.bar is not None:
-            self.bar.close()
-
-
-def assumed_noise(s: Settings, episode: Episode | None = None):
-    """The estimator's noise: ``(odometry_cov, observation_cov)`` before the variant's scales
-    (what a variant mapping gets), the same after them (what the filter uses), and where each
-    came from (``config``, ``episode`` or ``variant``)."""
-    odo, obs, sources = s.estimator_noise.covariances(s.noise, episode)
-    fc = s.filter_config
-    if fc is None:
-        return (odo, obs), (odo, obs), sources
-    for kind in ("odometry", "observation"):
-        if getattr(fc, f"{kind}_cov") is not None:
-            sources[kind] = "variant"
-    scaled = resolve_noise(fc, SimpleNamespace(odometry_cov=odo, observation_cov=obs))
-    return (odo, obs), scaled, sources
-
-
-def _simulate(s: Settings):
-    """Simulate; returns (episode, RunResult or None (open loop), extra metrics)."""
-    from ..sim.simulate import simulate
-
-    closed = s.sim.steer_by == "estimate"
-    estimator = None
-    if closed:
-        _, (odo_cov, obs_cov), _ = assumed_noise(s)
-        estimator = ClosedLoopEstimator(s.filter_config, s.world.start_pose, odo_cov, obs_cov,
-                                        s.seed)
-    bar = _Bar(_progress_enabled(s.progress), _expected_steps(s), f"simulating {s.world.name}")
-    t0 = time.perf_counter()
-    try:
-        sim = simulate(s.world, s.robot, s.sensor, s.noise, s.sim, s.seed, estimator=estimator,
-                       progress=bar.callback, controller=s.controller)
-    finally:
-        bar.close()
-    result = None
-    if closed:
-        result = estimator.finish(time.perf_counter() - t0, sim.episode.obs_true_id)
-    extra = {
-        # a replay starts at episode.initial_pose (the settled pose); so did the closed loop
-        # only if the simulator called estimator.start
-        "filter_initial_pose": (estimator.initial_pose if closed
-                                else sim.episode.initial_pose).tolist(),
-        "waypoints_reached": bool(sim.waypoints_reached),
-        "waypoints_visited": int(sim.waypoints_visited),
-        "waypoints_total": int(sim.waypoints_total),
-        "landmark_contacts": int(sim.landmark_contacts),
-        "landmarks_touched": [int(i) for i in sim.landmarks_touched],
-        "physics_wall_s": float(sim.physics_wall_s),
-        "sensing_wall_s": float(sim.sensing_wall_s),
-        "control_wall_s": float(sim.control_wall_s),
-    }
-    return sim.episode, result, extra
-
-
-def _world_name(episode: Episode, path: Path) -> str:
-    world = episode.meta.get("world")
-    if isinstance(world, dict) and world.get("name"):
-        return str(world["name"])
-    return str(episode.meta.get("world_name") or path.stem)
 
 
 def _write_episode(episode: Episode, out: Path, source: Path | None) -> None:
@@ -225,6 +74,10 @@ def _summary(metrics: dict, out: Path) -> str:
 def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> dict:
     """Run the experiment ``cfg`` describes and write its files into ``output_dir``.
 
+    The episode comes from the source of the run's mode (:data:`testbed.app.sources.SOURCES`:
+    simulate, replay or dataset); unless the source ran the filter already (closed loop), the
+    variant runs over it; then the metrics, tables and plots are written.
+
     Parameters
     ----------
     cfg : a config composed from ``conf/config.yaml`` (see :mod:`testbed.app.config`)
@@ -239,29 +92,11 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
     s = build_settings(cfg, overrides)
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
-    if s.dataset is not None:
-        episode = episode_from_dataset(s.dataset)
-        result = None
-        extra = {"filter_initial_pose": episode.initial_pose.tolist()}
-        world_name = str(episode.meta.get("world_name") or s.dataset.get("name"))
-        steer_by = None
-    elif s.episode is not None:
-        episode = load_episode(s.episode)
-        result = None
-        # the recording's closed-loop outcome, when the simulator recorded one
-        extra = {k: episode.meta[k] for k in REPLAYED_META if k in episode.meta}
-        extra["filter_initial_pose"] = episode.initial_pose.tolist()
-        world_name = _world_name(episode, s.episode)
-        steer_by = episode.meta.get("config", {}).get("sim", {}).get("steer_by")
-    else:
-        episode, result, extra = _simulate(s)
-        world_name, steer_by = s.world.name, s.sim.steer_by
+    src = SOURCES[s.mode](s)
+    episode, result = src.episode, src.result
     _write_episode(episode, out, s.episode)
 
-    # a simulated episode records the config's noise: only a replay or a recorded dataset may
-    # take the episode's
-    recorded = s.episode is not None or s.dataset is not None
-    nominal, (odo_cov, obs_cov), sources = assumed_noise(s, episode if recorded else None)
+    nominal, (odo_cov, obs_cov), sources = assumed_noise(s, episode if src.recorded else None)
     if result is None:
         spec = dict(s.variant)
         for key, cov in zip(("odometry_cov", "observation_cov"), nominal, strict=True):
@@ -269,25 +104,23 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
                 spec[key] = cov.tolist()
         if s.record_weights:
             spec["record_weights"] = True
-        bar = _Bar(_progress_enabled(s.progress), episode.n_steps,
-                   f"filtering with {spec.get('name')}")
+        bar = Bar(progress_enabled(s.progress), episode.n_steps,
+                  f"filtering with {spec.get('name')}")
         try:
             result = run_variant(episode, spec, s.seed, progress=bar.callback)
         finally:
             bar.close()
     metrics = {
         "variant": result.variant,
-        "world": world_name,
+        "world": src.world_name,
         "seed": s.seed,
         "particles": int(result.particles),
-        "mode": "dataset" if s.dataset is not None else (
-            "replay" if s.episode is not None else "simulate"
-        ),
+        "mode": s.mode,
         "episode": str(s.episode) if s.episode is not None else None,
-        "steer_by": steer_by,
+        "steer_by": src.steer_by,
     }
     metrics.update(evaluate(result, episode))
-    metrics.update(extra)
+    metrics.update(src.extra)
     metrics.update({
         "estimator_noise_source": sources,
         "estimator_odometry_std": np.sqrt(np.diag(odo_cov)).tolist(),

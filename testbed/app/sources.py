@@ -1,35 +1,159 @@
-"""Recorded datasets as the app's episode source: ``dataset=mrclam`` / ``dataset=victoria_park``.
+"""Where a run's episode comes from: one table, :data:`SOURCES`, keyed by the run's mode.
 
-The Hydra app calls :func:`episode_from_dataset` with the ``dataset`` config group
-(``conf/dataset/*.yaml``) when one is selected (:func:`dataset_selected`), instead of
-simulating. Keys are checked here, so a typo is an error naming the key, never a silent
-default; the loaders check values and files (errors name the file and the line).
+=============  ===========================================  ===================================
+mode           chosen by                                    the episode
+=============  ===========================================  ===================================
+``simulate``   neither ``episode`` nor ``dataset`` set       a pybullet simulation of ``world``
+                                                            (closed loop: the filter steers)
+``replay``     ``episode=PATH``                              a recorded ``.npz``
+``dataset``    ``dataset=mrclam`` / ``dataset=victoria_park`` a recorded dataset's loader
+=============  ===========================================  ===================================
+
+Every source is a function ``Settings -> Sourced``: the episode, the closed loop's
+:class:`~hybridslam.runner.RunResult` (None: the app runs the variant over the episode), the
+metrics the source adds, the world's name and ``steer_by``. A new source is one function and
+one row of :data:`SOURCES`.
+
+The ``dataset`` group (``conf/dataset/*.yaml``) names a loader of
+:data:`hybridslam.datasets.DATASETS`; its keys are that loader's options dataclass
+(:class:`~hybridslam.datasets.MrclamOptions`, ...), so a typo is an error naming the key, never a
+silent default; the loaders check values and files (errors name the file and the line).
 """
 
 from __future__ import annotations
 
-import os
-from collections.abc import Mapping
+import math
+import time
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
 
-from hybridslam.datasets.mrclam import load_mrclam, locate_dataset
-from hybridslam.datasets.victoria_park import load_victoria_park
-from hybridslam.episode import Episode
+import numpy as np
+
+from hybridslam.checks import from_mapping
+from hybridslam.datasets import DATASETS
+from hybridslam.episode import Episode, load_episode
 from hybridslam.errors import ConfigError
 
-__all__ = ["dataset_selected", "episode_from_dataset", "DATASET_KEYS"]
+from ..sim.estimator import ClosedLoopEstimator
+from .noise import assumed_noise
+from .progress import Bar, progress_enabled
 
-DATASET_KEYS = {
-    "mrclam": {"name", "path", "dataset", "robot", "start_s", "duration_s", "hide_ids",
-               "odometry_std", "observation_std", "time_shift_s", "gain_correction"},
-    "victoria_park": {"name", "path"},
-    "none": {"name"},
+__all__ = ["SOURCES", "Sourced", "dataset_config", "dataset_selected", "episode_from_dataset"]
+
+# what a replay reports of the recording's closed-loop outcome, when the simulator recorded one
+REPLAYED_META = ("waypoints_reached", "waypoints_visited", "landmark_contacts")
+
+
+@dataclass
+class Sourced:
+    """What an episode source gives the run.
+
+    Attributes
+    ----------
+    episode : Episode
+    result : RunResult or None
+        The closed loop's filter result; None: the app runs the variant over ``episode``.
+    extra : dict
+        Metrics the source adds (``filter_initial_pose`` always).
+    world_name : str
+    steer_by : str or None
+        ``truth`` / ``estimate`` of the simulation (recorded in a replay's episode), else None.
+    recorded : bool
+        The episode's own covariances may be the estimator's (replay, dataset); a simulated
+        episode records the config's noise.
+    """
+
+    episode: Episode
+    result: object | None
+    extra: dict
+    world_name: str
+    steer_by: str | None
+    recorded: bool
+
+
+def _expected_steps(s) -> int:
+    """Control steps of the route at the set speed (the progress bar's total; a guess)."""
+    w = s.world
+    route = np.vstack([w.start_pose[:2], np.tile(w.waypoints, (w.loops, 1))])
+    length = float(np.sum(np.hypot(*np.diff(route, axis=0).T)))
+    cap = int(math.ceil(s.sim.max_duration_s * s.sim.control_hz))
+    return max(1, min(cap, int(length / s.controller.speed * s.sim.control_hz)))
+
+
+def from_simulation(s) -> Sourced:
+    """Simulate ``s.world``; in closed loop (``sim.steer_by=estimate``) the filter runs inside."""
+    from ..sim.simulate import simulate
+
+    closed = s.sim.steer_by == "estimate"
+    estimator = None
+    if closed:
+        _, (odo_cov, obs_cov), _ = assumed_noise(s)
+        estimator = ClosedLoopEstimator(s.filter_config, s.world.start_pose, odo_cov, obs_cov,
+                                        s.seed)
+    bar = Bar(progress_enabled(s.progress), _expected_steps(s), f"simulating {s.world.name}")
+    t0 = time.perf_counter()
+    try:
+        sim = simulate(s.world, s.robot, s.sensor, s.noise, s.sim, s.seed, estimator=estimator,
+                       progress=bar.callback, controller=s.controller)
+    finally:
+        bar.close()
+    result = None
+    if closed:
+        result = estimator.finish(time.perf_counter() - t0, sim.episode.obs_true_id)
+    extra = {
+        # a replay starts at episode.initial_pose (the settled pose); so did the closed loop
+        # only if the simulator called estimator.start
+        "filter_initial_pose": (estimator.initial_pose if closed
+                                else sim.episode.initial_pose).tolist(),
+        "waypoints_reached": bool(sim.waypoints_reached),
+        "waypoints_visited": int(sim.waypoints_visited),
+        "waypoints_total": int(sim.waypoints_total),
+        "landmark_contacts": int(sim.landmark_contacts),
+        "landmarks_touched": [int(i) for i in sim.landmarks_touched],
+        "physics_wall_s": float(sim.physics_wall_s),
+        "sensing_wall_s": float(sim.sensing_wall_s),
+        "control_wall_s": float(sim.control_wall_s),
+    }
+    return Sourced(sim.episode, result, extra, s.world.name, s.sim.steer_by, recorded=False)
+
+
+def _world_name(episode: Episode, path: Path) -> str:
+    world = episode.meta.get("world")
+    if isinstance(world, dict) and world.get("name"):
+        return str(world["name"])
+    return str(episode.meta.get("world_name") or path.stem)
+
+
+def from_replay(s) -> Sourced:
+    """Load the recorded episode ``s.episode``."""
+    episode = load_episode(s.episode)
+    extra = {k: episode.meta[k] for k in REPLAYED_META if k in episode.meta}
+    extra["filter_initial_pose"] = episode.initial_pose.tolist()
+    steer_by = episode.meta.get("config", {}).get("sim", {}).get("steer_by")
+    return Sourced(episode, None, extra, _world_name(episode, s.episode), steer_by,
+                   recorded=True)
+
+
+def from_dataset(s) -> Sourced:
+    """Load the recorded dataset ``s.dataset`` names."""
+    episode = episode_from_dataset(s.dataset)
+    extra = {"filter_initial_pose": episode.initial_pose.tolist()}
+    world_name = str(episode.meta.get("world_name") or s.dataset.get("name"))
+    return Sourced(episode, None, extra, world_name, None, recorded=True)
+
+
+SOURCES: dict[str, Callable[..., Sourced]] = {
+    "simulate": from_simulation,
+    "replay": from_replay,
+    "dataset": from_dataset,
 }
 
 
 def _plain(cfg) -> dict:
     if cfg is None:
         return {}
-    if not isinstance(cfg, Mapping):
+    if not isinstance(cfg, Mapping) or type(cfg).__module__.startswith("omegaconf"):
         try:
             from omegaconf import OmegaConf
 
@@ -37,6 +161,23 @@ def _plain(cfg) -> dict:
         except (ImportError, ValueError) as err:
             raise ConfigError(f"dataset: expected a mapping, got {type(cfg).__name__}") from err
     return {str(k): v for k, v in cfg.items()}
+
+
+def dataset_config(name: str, *overrides: str) -> dict:
+    """The ``dataset`` node Hydra composes for ``dataset=NAME`` and ``overrides`` (e.g.
+    ``"dataset.robot=2"``), as a plain dict: the group file over its schema, for scripts and
+    tests that load a dataset as the app would. An unset required value stays ``"???"``."""
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from .config import register_schemas
+    from .paths import conf_dir
+
+    register_schemas()
+    with initialize_config_dir(version_base="1.3", config_dir=str(conf_dir()),
+                               job_name="dataset_config"):
+        cfg = compose(config_name="config", overrides=[f"dataset={name}", *overrides])
+    return dict(OmegaConf.to_container(cfg.dataset))
 
 
 def dataset_selected(cfg) -> bool:
@@ -48,45 +189,17 @@ def dataset_selected(cfg) -> bool:
 def episode_from_dataset(cfg) -> Episode:
     """The episode a ``dataset`` config (a mapping or DictConfig) describes.
 
-    ``name: mrclam`` needs ``path`` (a folder holding ``datasetN/``, or a dataset folder) and
-    takes ``dataset``, ``robot``, ``start_s``, ``duration_s``, ``hide_ids``, ``odometry_std``,
-    ``observation_std``, ``time_shift_s``, ``gain_correction`` (see
-    :func:`hybridslam.datasets.load_mrclam`). ``name: victoria_park`` takes ``path`` (None:
-    the file in the gtsam wheel). ``meta['world_name']`` names the source for the app's reports.
+    ``name`` picks the options class in :data:`hybridslam.datasets.DATASETS`; every other key
+    is one of its fields (absent or null: the field's default). ``meta['world_name']`` names
+    the source for the app's reports.
     """
     spec = _plain(cfg)
-    name = spec.get("name")
-    if name not in DATASET_KEYS or name == "none":
-        choices = ", ".join(k for k in DATASET_KEYS if k != "none")
-        raise ConfigError(f"dataset.name={name!r} is not one of {choices}")
-    unknown = set(spec) - DATASET_KEYS[name]
-    if unknown:
-        raise ConfigError(
-            f"dataset: unknown key(s) {', '.join(sorted(unknown))} for dataset {name}; known "
-            f"keys are {', '.join(sorted(DATASET_KEYS[name]))}"
-        )
-    if name == "victoria_park":
-        path = spec.get("path")
-        episode = load_victoria_park(None if path in (None, "") else os.path.expanduser(path))
-        episode.meta["world_name"] = "victoria_park"
-        return episode
-
-    path = spec.get("path")
-    if path in (None, "", "???"):
+    name = spec.pop("name", None)
+    if name not in DATASETS:
+        raise ConfigError(f"dataset.name={name!r} is not one of {', '.join(DATASETS)}")
+    if name == "mrclam" and spec.get("path") in (None, "", "???"):
         raise ConfigError("dataset.path is required for dataset=mrclam: a folder holding "
                           "dataset6/ (etc.) or a dataset folder")
-    number = spec.get("dataset", 6)
-    if isinstance(number, bool) or not isinstance(number, int):
-        raise ConfigError(f"dataset.dataset must be a dataset number (1-9), got {number!r}")
-    folder = locate_dataset(os.path.expanduser(str(path)), number)
-    kwargs = {}
-    for key in ("start_s", "duration_s", "hide_ids", "time_shift_s", "odometry_std",
-                "observation_std", "gain_correction"):
-        if spec.get(key) is not None:  # absent or null: the loader's default
-            value = spec[key]
-            kwargs[key] = tuple(value) if isinstance(value, list | tuple) else value
-    robot = spec.get("robot", 1)
-    episode, report = load_mrclam(folder, robot, **kwargs)
-    episode.meta["world_name"] = f"mrclam-{os.path.basename(folder)}-robot{robot}"
-    episode.meta["load_report"] = report.as_dict()
-    return episode
+    options = from_mapping(DATASETS[name], {k: v for k, v in spec.items() if v is not None},
+                           f"dataset={name}")
+    return options.load()

@@ -22,7 +22,8 @@ import numpy as np
 
 from hybridslam.errors import HybridSlamError
 
-from ..sim.worlds import WorldSpec, load_world, world_names, world_to_yaml
+from ..sim.worlds import WorldSpec, load_world, world_to_yaml
+from .paths import world_names, world_path
 
 __all__ = ["main", "plot_world", "camera_view"]
 
@@ -103,7 +104,7 @@ def _parser() -> argparse.ArgumentParser:
 def main(argv: list[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     try:
-        world = load_world(args.name, seed=args.seed, n_landmarks=args.n_landmarks)
+        world = load_world(world_path(args.name), seed=args.seed, n_landmarks=args.n_landmarks)
         out = Path(args.out)
         out.mkdir(parents=True, exist_ok=True)
         written = [plot_world(world, out / f"{world.name}_map.png")]

@@ -36,6 +36,7 @@ from hybridslam.episode import Episode
 from hybridslam.errors import ConfigError
 
 from .controller import ControllerConfig, WaypointController, wheel_speeds
+from .estimator import Estimator
 from .odometry import NoiseConfig, WheelOdometry
 from .robot import RobotConfig
 from .sensor import SensorConfig, scan
@@ -155,7 +156,7 @@ def simulate(
     noise: NoiseConfig,
     sim: SimConfig,
     seed: int,
-    estimator=None,
+    estimator: Estimator | None = None,
     progress: Callable[[int, int], None] | None = None,
     *,
     controller: ControllerConfig | None = None,
@@ -169,11 +170,11 @@ def simulate(
         Config dataclasses (see each).
     seed : int
         Root of the odometry and sensor noise streams.
-    estimator : object, optional
+    estimator : :class:`testbed.sim.estimator.Estimator`, optional
         Closed loop: ``predict(odometry_row (2,), dt)`` every step, ``update(obs_range (J,),
         obs_bearing (J,), obs_id (J,))`` after every non-empty scan, ``pose_estimate() -> (3,)``
-        to steer by when ``sim.steer_by == "estimate"``. It must start at
-        ``world.start_pose``.
+        to steer by when ``sim.steer_by == "estimate"``; ``start(pose)``, if it has one, with
+        the settled pose before step 0 (else it must start at ``world.start_pose``).
     progress : callable(step, total), optional
         Called after every control step; ``total`` is the step cap until the final call,
         which passes ``(K, K)``.

@@ -1,7 +1,8 @@
 """World specs: landmarks, waypoints and loops, from YAML files, mappings, or a random generator.
 
-A world file is a plain YAML mapping (it doubles as a Hydra config-group file in
-``conf/world/``)::
+A world file is a plain YAML mapping (the app keeps its named worlds as the Hydra config group
+``conf/world/``; finding a world by *name* is the app's job, :func:`testbed.app.paths.world_path`,
+so this module never looks at the config tree)::
 
     name: webmap
     landmarks: [[x, y], ...]       # (N, 2) [m], world frame; ids are 0..N-1 in this order
@@ -30,26 +31,13 @@ from hybridslam.checks import check_int, check_number
 from hybridslam.errors import ConfigError
 
 __all__ = [
-    "WORLD_CONF_DIR",
     "WorldSpec",
     "load_world",
-    "world_names",
     "random_landmarks",
     "loop_waypoints",
     "world_to_yaml",
 ]
 
-
-def _world_conf_dir() -> Path:
-    # An installed wheel carries the config tree as testbed/conf; a checkout has it in conf/.
-    here = Path(__file__).resolve().parents[1]
-    for path in (here / "conf" / "world", here.parent / "conf" / "world"):
-        if path.is_dir():
-            return path
-    return here.parent / "conf" / "world"
-
-
-WORLD_CONF_DIR = _world_conf_dir()
 
 _COMMON_KEYS = {
     "name", "landmarks", "landmark_ids", "waypoints", "loops", "landmark_radius",
@@ -111,11 +99,6 @@ class WorldSpec:
         }
 
 
-def world_names() -> list[str]:
-    """Names of the world files in ``conf/world/``."""
-    return sorted(p.stem for p in WORLD_CONF_DIR.glob("*.yaml"))
-
-
 def _read_yaml(path: Path) -> dict:
     import yaml
 
@@ -134,20 +117,6 @@ def _read_yaml(path: Path) -> dict:
             f"world file '{path}' must hold a YAML mapping, got {type(data).__name__}"
         )
     return dict(data)
-
-
-def _resolve(name_or_path: str | os.PathLike) -> Path:
-    text = os.fspath(name_or_path)
-    path = Path(text)
-    if path.suffix in (".yaml", ".yml") or os.sep in text or path.exists():
-        return path
-    candidate = WORLD_CONF_DIR / f"{text}.yaml"
-    if not candidate.exists():
-        raise ConfigError(
-            f"unknown world '{text}': not a file and not in {WORLD_CONF_DIR}; "
-            f"known worlds: {', '.join(world_names()) or '(none)'}"
-        )
-    return candidate
 
 
 def _points(value, key: str, source: str, *, allow_empty: bool) -> np.ndarray:
@@ -171,26 +140,33 @@ def _points(value, key: str, source: str, *, allow_empty: bool) -> np.ndarray:
 
 
 def load_world(spec, *, source: str | None = None, **overrides) -> WorldSpec:
-    """Load a world from a mapping (what Hydra passes), a YAML path, or a name in ``conf/world``.
+    """Load a world from a mapping or a YAML file.
 
-    ``overrides`` replace keys of the file (e.g. ``seed=3, n_landmarks=1000`` for a random
-    world). Errors are :class:`ConfigError` naming the key and the file.
+    Parameters
+    ----------
+    spec : Mapping, str or PathLike
+        A plain mapping of the keys above (the app converts its config node first), or the
+        path of a YAML world file. A world *name* such as ``webmap`` is not a path: the app
+        resolves it (:func:`testbed.app.paths.world_path`).
+    source : str, optional
+        What error messages call the world (default: the file, or ``"<mapping>"``).
+    overrides
+        Replace keys of the file (e.g. ``seed=3, n_landmarks=1000`` for a random world);
+        ``None`` values are ignored.
+
+    Errors are :class:`ConfigError` naming the key and the file.
     """
     if isinstance(spec, WorldSpec):
         if overrides:
             raise ConfigError("load_world: overrides need a mapping or a file, not a WorldSpec")
         return spec
-    if type(spec).__module__.startswith("omegaconf"):
-        from omegaconf import OmegaConf
-
-        spec = OmegaConf.to_container(spec, resolve=True)
     if isinstance(spec, Mapping):
         data, src = dict(spec), source or "<mapping>"
     elif isinstance(spec, (str, os.PathLike)):
-        path = _resolve(spec)
+        path = Path(spec)
         data, src = _read_yaml(path), source or str(path)
     else:
-        raise ConfigError(f"a world must be a mapping, a YAML path or a name, got {spec!r}")
+        raise ConfigError(f"a world must be a mapping or a YAML path, got {spec!r}")
     data.update({k: v for k, v in overrides.items() if v is not None})
     return _from_dict(data, f"world file '{src}'" if src != "<mapping>" else "world", src)
 
