@@ -120,3 +120,32 @@ def test_large_scans_are_split_into_batches(world):
 def test_bad_sensor_config_names_the_key(kwargs, key):
     with pytest.raises(ConfigError, match=key):
         SensorConfig(**kwargs)
+
+
+def test_culled_rays_would_have_missed(world):
+    """Casting only the rays near a landmark finds every hit that casting all rays finds,
+    on the same rays, with the same points (at poses far from, near and inside the slack of a
+    landmark, and over the full circle)."""
+    from testbed.sim.sensor import rays_near_landmarks
+
+    spec = world.spec
+    poses = [np.array(POSE), np.array([6.5, 4.5, -2.0]), np.array([-3.0, 2.2, 0.1]),
+             np.array([LANDMARKS[0, 0] + 0.4, LANDMARKS[0, 1], 1.0])]
+    for fov in (180.0, 360.0):
+        cfg = SensorConfig(fov_deg=fov, n_rays=1440)
+        rel = ray_angles(cfg)
+        for pose in poses:
+            angles = rel + pose[2]
+            origin = np.array([pose[0], pose[1], cfg.mount_height])
+            to = origin + cfg.max_range * np.column_stack(
+                [np.cos(angles), np.sin(angles), np.zeros_like(angles)])
+            frm = np.broadcast_to(origin, to.shape).copy()
+            bodies, pos, _, rays = world.cast_rays(frm, to)
+            keep = rays_near_landmarks(pose, rel, spec.landmarks, spec.landmark_radius,
+                                       cfg.max_range)
+            assert keep.size < rel.size or pose is poses[-1]
+            assert np.isin(rays, keep).all(), "a culled ray hit something"
+            b2, pos2, _, r2 = world.cast_rays(frm[keep], to[keep])
+            np.testing.assert_array_equal(keep[r2], rays)
+            np.testing.assert_array_equal(b2, bodies)
+            np.testing.assert_array_equal(pos2, pos)

@@ -32,6 +32,7 @@ __all__ = [
     "ray_angles",
     "cylinder_centres",
     "range_bearing",
+    "rays_near_landmarks",
     "add_observation_noise",
     "scan",
 ]
@@ -136,6 +137,41 @@ def add_observation_noise(ranges, bearings, range_std, bearing_std, rng: np.rand
     return r, b
 
 
+# Slack of the ray cull [m]: far above Bullet's collision margin (0.04 m) and round-off, so a
+# culled ray could not have touched a landmark.
+CULL_SLACK_M = 0.25
+
+
+def rays_near_landmarks(pose, rel_angles, landmarks, radius, max_range):
+    """Indices of the rays that may hit a landmark; the others surely miss and are not cast.
+
+    The scan's rays are horizontal and the world holds nothing else a ray at mount height can
+    hit (the ground is below it; the robot is masked out), so a ray can only hit a landmark
+    within ``max_range + radius`` whose centre lies within ``asin((radius + slack) / d)`` of
+    the ray's direction (``d`` the distance to the centre). Casting only those rays returns
+    the same hits, in the same order, as casting all of them: pybullet tests every ray alone.
+
+    Parameters
+    ----------
+    pose : (3,) [m, m, rad]; rel_angles : (R,) ray directions relative to the heading [rad]
+    landmarks : (N, 2) [m]; radius, max_range : [m]
+
+    Returns
+    -------
+    (R',) int, increasing.
+    """
+    d = np.asarray(landmarks, dtype=float).reshape(-1, 2) - np.asarray(pose[:2], dtype=float)
+    dist = np.hypot(d[:, 0], d[:, 1])
+    reach = radius + CULL_SLACK_M
+    near = dist < max_range + reach
+    if np.any(dist[near] <= reach):  # inside a landmark's slack: every ray may hit it
+        return np.arange(rel_angles.size)
+    bearing = np.arctan2(d[near, 1], d[near, 0]) - pose[2]
+    half = np.arcsin(reach / dist[near])
+    off = np.abs(wrap_angle(rel_angles[:, None] - bearing[None, :]))
+    return np.flatnonzero(np.any(off <= half[None, :] + 1e-6, axis=1))
+
+
 def scan(world, pose, cfg: SensorConfig, range_std, bearing_std, rng: np.random.Generator):
     """Take one scan in ``world`` (a :class:`testbed.sim.world.World`) from the true ``pose``.
 
@@ -153,7 +189,10 @@ def scan(world, pose, cfg: SensorConfig, range_std, bearing_std, rng: np.random.
     true_ids : (L,) int
         Ordered by true bearing.
     """
-    angles = ray_angles(cfg) + pose[2]
+    rel = ray_angles(cfg)
+    cast = rays_near_landmarks(pose, rel, world.spec.landmarks, world.spec.landmark_radius,
+                               cfg.max_range)
+    angles = rel[cast] + pose[2]
     origin = np.array([pose[0], pose[1], cfg.mount_height])
     ray_from = np.broadcast_to(origin, (angles.size, 3))
     ray_to = origin + cfg.max_range * np.column_stack(

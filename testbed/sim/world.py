@@ -12,6 +12,7 @@ step runs ``physics_hz // control_hz`` physics steps with the wheel targets held
 from __future__ import annotations
 
 import os
+from operator import itemgetter
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +32,7 @@ MAX_RAYS_PER_BATCH = 16384
 # own robot, while the robot still collides with the ground and landmarks (their masks keep it).
 ROBOT_GROUP = 1 << 8
 GROUND_FRICTION = 1.0
+_first = itemgetter(0)
 
 
 class World:
@@ -272,18 +274,24 @@ class World:
         """
         n = ray_from.shape[0]
         bodies, positions, normals, rays = [], [], [], []
+        # every ray of a scan starts at the sensor: one shared list row instead of R copies
+        same_origin = n > 0 and bool(np.all(ray_from == ray_from[0]))
         for start in range(0, n, MAX_RAYS_PER_BATCH):
             stop = min(n, start + MAX_RAYS_PER_BATCH)
+            froms = ([ray_from[0].tolist()] * (stop - start) if same_origin
+                     else ray_from[start:stop].tolist())
             results = pb.rayTestBatch(
-                ray_from[start:stop].tolist(), ray_to[start:stop].tolist(),
+                froms, ray_to[start:stop].tolist(),
                 collisionFilterMask=~ROBOT_GROUP, physicsClientId=self.client,
             )
-            for i, hit in enumerate(results):
-                if hit[0] >= 0:
-                    bodies.append(hit[0])
-                    positions.append(hit[3])
-                    normals.append(hit[4])
-                    rays.append(start + i)
+            # most rays miss: find the hits at C speed, then touch only those
+            ids = np.fromiter(map(_first, results), dtype=np.int64, count=stop - start)
+            for i in np.flatnonzero(ids >= 0).tolist():
+                hit = results[i]
+                bodies.append(hit[0])
+                positions.append(hit[3])
+                normals.append(hit[4])
+                rays.append(start + i)
         return (
             np.asarray(bodies, dtype=np.int64),
             np.asarray(positions, dtype=float).reshape(-1, 3),
