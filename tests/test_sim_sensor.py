@@ -129,7 +129,7 @@ def test_culled_rays_would_have_missed(world):
     from testbed.sim.sensor import rays_near_landmarks
 
     spec = world.spec
-    poses = [np.array(POSE), np.array([6.5, 4.5, -2.0]), np.array([-3.0, 2.2, 0.1]),
+    poses = [np.array(POSE), np.array([6.5, 5.5, -2.0]), np.array([-3.0, 2.2, 0.1]),
              np.array([LANDMARKS[0, 0] + 0.4, LANDMARKS[0, 1], 1.0])]
     for fov in (180.0, 360.0):
         cfg = SensorConfig(fov_deg=fov, n_rays=1440)
