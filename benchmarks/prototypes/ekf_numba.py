@@ -1,6 +1,7 @@
 """Prototype (second pass): the FastSLAM 1.0 landmark EKF update as one numba kernel.
 
-Not used by the library. It answers three questions for issue 13 (``python
+Not used by the library and numba is not a project dependency (``pip install numba`` to run
+it). It answers three questions for issue 13 (``python
 benchmarks/prototypes/ekf_numba.py``): what a cold compile with ``cache=True`` costs, whether
 the kernel reproduces :func:`hybridslam.landmarks.ekf_update` bit for bit, and how fast it is
 at M = 100 against the numpy version. The kernel follows ``ekf_update`` operation by operation
