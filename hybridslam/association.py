@@ -29,7 +29,8 @@ The rules, with thresholds from chi-square with 2 degrees of freedom:
   map estimate. Without configured sensor limits the largest range and |bearing| observed so
   far stand in for them.
 
-:class:`UnknownAssociation` applies the rules to a :class:`~hybridslam.fastslam.FastSLAM` and
+:class:`UnknownAssociation` applies the rules to a particle set (the filter calls
+:meth:`UnknownAssociation.associate`, updates, then :meth:`UnknownAssociation.remember`) and
 keeps what the best particle's lineage needs to score the association against the truth
 (:meth:`UnknownAssociation.statistics`, defined in ``docs/baselines.md``).
 """
@@ -43,12 +44,14 @@ from dataclasses import dataclass, fields
 import numpy as np
 from scipy.stats import chi2
 
+from .checks import check_keys
 from .errors import ConfigError
 from .gaussian import det2, log_gaussian_2d, mahalanobis2_2d, sandwich
 from .models.observation import innovation, observation_jacobians, predict_observation
 
 __all__ = [
     "AssociationOptions",
+    "ScanAssociation",
     "UnknownAssociation",
     "allocate_slots",
     "association_options",
@@ -114,14 +117,7 @@ class AssociationOptions:
 
 def association_options(mapping: Mapping | None, where: str = "association_options"):
     """Build :class:`AssociationOptions` from a mapping; unknown keys name themselves."""
-    spec = dict(mapping or {})
-    names = {f.name for f in fields(AssociationOptions)}
-    unknown = set(spec) - names
-    if unknown:
-        raise ConfigError(
-            f"{where}: unknown key(s) {', '.join(sorted(unknown))}; known keys are "
-            f"{', '.join(sorted(names))}"
-        )
+    spec = check_keys(mapping, [f.name for f in fields(AssociationOptions)], where)
     return AssociationOptions(**spec)
 
 
@@ -223,6 +219,18 @@ def new_landmark_log_likelihood(observation_cov, new_landmark_d2: float) -> floa
 
 
 # --- the filter's side ----------------------------------------------------------------------
+@dataclass
+class ScanAssociation:
+    """One scan's association for every particle: ``slots`` (M, J) int64, ``used`` (M, J)
+    bool (ignored observations are False), ``new`` (M, J) bool (start a landmark), and
+    ``log_weight`` (M,) of the new and ignored observations (``J log p_new`` at most)."""
+
+    slots: np.ndarray
+    used: np.ndarray
+    new: np.ndarray
+    log_weight: np.ndarray
+
+
 class UnknownAssociation:
     """Unknown association for a FastSLAM filter (any proposal, with or without stages).
 
@@ -248,19 +256,18 @@ class UnknownAssociation:
         half = 0.5 * o.sensor_fov if o.sensor_fov is not None else self.max_abs_bearing
         return rng, half
 
-    def update(self, filt, z):
-        """Associate the scan ``z`` (J, 2) for every particle of ``filt`` and update it.
+    def associate(self, p, z, observation_cov, pose_covs=None) -> ScanAssociation:
+        """Associate the scan ``z`` (J, 2) for every particle of the set ``p``: prune missed
+        tentative landmarks, make room for new ones, count hits (``p`` changes in place).
 
-        Returns the filter's :class:`~hybridslam.fastslam.EpochReport`.
+        ``pose_covs`` (M, 3, 3) or None: pose uncertainty the particles carry (FastSLAM 2.0).
+        The filter then updates with the returned slots and calls :meth:`remember`.
         """
         o = self.options
-        p = filt.particles
         p.ensure_association_arrays()
         m = p.size
         rows = np.arange(m)
-        pose_covs = p.pose_covs if filt.config.proposal == "fastslam2" else None
-        d2, ll = compatibility(p.poses, z, p.means, p.covs, p.known, filt.observation_cov,
-                               pose_covs)
+        d2, ll = compatibility(p.poses, z, p.means, p.covs, p.known, observation_cov, pose_covs)
         assigned = greedy_assign(ll, d2 <= o.gate_d2)
         least = d2.min(axis=2) if d2.shape[2] else np.full(assigned.shape, np.inf)
         new = (assigned < 0) & (least > o.new_landmark_d2)
@@ -290,13 +297,14 @@ class UnknownAssociation:
         self.counts["new"] += int(new.sum())
         self.counts["ignored"] += int(ignored.sum())
 
-        log_p_new = new_landmark_log_likelihood(filt.observation_cov, o.new_landmark_d2)
+        log_p_new = new_landmark_log_likelihood(observation_cov, o.new_landmark_d2)
         p.lineage = rows.copy()
-        report = filt.update_slots(
-            z, slots, used=used, association_log_weight=(new | ignored).sum(axis=1) * log_p_new
-        )
-        self.records.append((slots, used, new, filt.particles.lineage.copy()))
-        return report
+        return ScanAssociation(slots, used, new, (new | ignored).sum(axis=1) * log_p_new)
+
+    def remember(self, scan: ScanAssociation, p) -> None:
+        """Keep the scan's association and the lineage of the particles ``p`` after the
+        filter's update (resampling reorders them)."""
+        self.records.append((scan.slots, scan.used, scan.new, p.lineage.copy()))
 
     def reported(self, particles) -> np.ndarray:
         """(M, N) bool: the landmarks a map estimate reports, the confirmed ones (all known

@@ -1,9 +1,11 @@
-"""Small validators shared by the testbed's config dataclasses.
+"""The validators of every config dataclass: the library's (filter, stage and association
+options) and the testbed's (robot, sensor, simulation, ...).
 
-Every config is a plain frozen dataclass, so that the Hydra app can build one with
+Every config is a plain dataclass, so that the Hydra app can build one with
 ``RobotConfig(**cfg.robot)`` or :func:`from_mapping`; the dataclass checks its own ranges in
 ``__post_init__`` and raises :class:`~hybridslam.errors.ConfigError` naming the key, the value
-and the unit.
+and the unit. ``owner`` prefixes the key (``robot.track_width``); an empty owner leaves the bare
+key, for options whose caller adds the place (``variant.stages[0].generations``).
 """
 
 from __future__ import annotations
@@ -15,40 +17,48 @@ from collections.abc import Mapping
 from hybridslam.errors import ConfigError
 
 
-def check_number(owner: str, key: str, value, *, lo=None, hi=None, lo_open=False, unit=""):
-    """Return ``value`` as a float in ``[lo, hi]`` (``(lo, hi]`` if ``lo_open``), else raise."""
+def _name(owner: str, key: str) -> str:
+    return f"{owner}.{key}" if owner else key
+
+
+def check_number(owner: str, key: str, value, *, lo=None, hi=None, lo_open=False,
+                 hi_open=False, unit=""):
+    """Return ``value`` as a float in ``[lo, hi]`` (an end open where said), else raise."""
     unit_s = f" [{unit}]" if unit else ""
+    name = _name(owner, key)
     if isinstance(value, bool):
-        raise ConfigError(f"{owner}.{key} must be a number{unit_s}, got {value!r}")
+        raise ConfigError(f"{name} must be a number{unit_s}, got {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError) as err:
-        raise ConfigError(f"{owner}.{key} must be a number{unit_s}, got {value!r}") from err
+        raise ConfigError(f"{name} must be a number{unit_s}, got {value!r}") from err
     if not math.isfinite(x):
-        raise ConfigError(f"{owner}.{key} must be finite{unit_s}, got {value!r}")
+        raise ConfigError(f"{name} must be finite{unit_s}, got {value!r}")
     if lo is not None and (x <= lo if lo_open else x < lo):
         op = ">" if lo_open else ">="
-        raise ConfigError(f"{owner}.{key} must be {op} {lo}{unit_s}, got {value!r}")
-    if hi is not None and x > hi:
-        raise ConfigError(f"{owner}.{key} must be <= {hi}{unit_s}, got {value!r}")
+        raise ConfigError(f"{name} must be {op} {lo}{unit_s}, got {value!r}")
+    if hi is not None and (x >= hi if hi_open else x > hi):
+        op = "<" if hi_open else "<="
+        raise ConfigError(f"{name} must be {op} {hi}{unit_s}, got {value!r}")
     return x
 
 
 def check_int(owner: str, key: str, value, *, lo=None, hi=None):
     """Return ``value`` as an int in ``[lo, hi]``; floats like ``4.0`` are accepted."""
+    name = _name(owner, key)
     if isinstance(value, bool):
-        raise ConfigError(f"{owner}.{key} must be an integer, got {value!r}")
+        raise ConfigError(f"{name} must be an integer, got {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError) as err:
-        raise ConfigError(f"{owner}.{key} must be an integer, got {value!r}") from err
+        raise ConfigError(f"{name} must be an integer, got {value!r}") from err
     if not math.isfinite(x) or x != round(x):
-        raise ConfigError(f"{owner}.{key} must be an integer, got {value!r}")
+        raise ConfigError(f"{name} must be an integer, got {value!r}")
     n = int(round(x))
     if lo is not None and n < lo:
-        raise ConfigError(f"{owner}.{key} must be >= {lo}, got {value!r}")
+        raise ConfigError(f"{name} must be >= {lo}, got {value!r}")
     if hi is not None and n > hi:
-        raise ConfigError(f"{owner}.{key} must be <= {hi}, got {value!r}")
+        raise ConfigError(f"{name} must be <= {hi}, got {value!r}")
     return n
 
 
@@ -56,9 +66,29 @@ def check_choice(owner: str, key: str, value, choices):
     """Return ``value`` if it is one of ``choices``, else raise listing them."""
     if value not in choices:
         raise ConfigError(
-            f"{owner}.{key} must be one of {', '.join(map(repr, choices))}, got {value!r}"
+            f"{_name(owner, key)} must be one of {', '.join(map(repr, choices))}, got {value!r}"
         )
     return value
+
+
+def check_bool(owner: str, key: str, value) -> bool:
+    """Return ``value`` if it is a bool (``"yes"``, 1 are refused), else raise."""
+    if not isinstance(value, bool):
+        raise ConfigError(f"{_name(owner, key)} must be true or false, got {value!r}")
+    return value
+
+
+def check_keys(mapping: Mapping, known, where: str, what: str = "key") -> dict:
+    """``mapping`` as a dict; a key outside ``known`` raises naming it, ``where`` and the known
+    keys, so a typo never silently runs a default."""
+    spec = dict(mapping or {})
+    unknown = sorted(set(spec) - set(known))
+    if unknown:
+        raise ConfigError(
+            f"{where}: unknown {what}(s) {', '.join(unknown)}; known {what}s are "
+            f"{', '.join(sorted(known))}"
+        )
+    return spec
 
 
 def set_fields(obj, **values) -> None:

@@ -1,39 +1,30 @@
-"""Typed options of the filters, checked on construction.
+"""Typed options of the particle filters, checked on construction.
 
-The Hydra app builds these from ``conf/variant/*.yaml``; library users build them directly.
+The Hydra app builds these from ``conf/variant/*.yaml`` (:meth:`FilterConfig.from_mapping`);
+library users build them directly. ``stages`` may hold stage mappings (built and checked here,
+see :mod:`hybridslam.soft`) or stage objects.
 """
 
 from __future__ import annotations
 
+import dataclasses
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from .checks import check_choice, check_int, check_keys, check_number
 from .errors import ConfigError
-from .resampling import RESAMPLERS
+from .fastslam.proposal import PROPOSALS
+from .noise import as_cov2
+from .resampling import RESAMPLE_POLICIES, RESAMPLERS
 
-PROPOSALS = ("fastslam1", "fastslam2")
-RESAMPLE_POLICIES = ("ess", "always", "never")
 MAP_ESTIMATES = ("weighted", "best")
 ASSOCIATIONS = ("known", "unknown")
+# keys a variant file may carry for other layers (the app's bookkeeping, a baseline's own kind)
+IGNORED_KEYS = {"kind", "description"}
 
-
-def _choice(name, value, choices):
-    if value not in choices:
-        raise ConfigError(f"{name}={value!r} is not one of {', '.join(choices)}")
-
-
-def as_cov2(name, value):
-    """A (2, 2) covariance from a (2,2) array, or from ``[std_a, std_b]`` standard deviations."""
-    arr = np.asarray(value, dtype=float)
-    if arr.shape == (2,):
-        arr = np.diag(arr**2)
-    if arr.shape != (2, 2) or not np.allclose(arr, arr.T) or np.any(np.linalg.eigvalsh(arr) <= 0):
-        raise ConfigError(
-            f"{name} must be a symmetric positive definite (2, 2) covariance or two positive "
-            f"standard deviations, got {value!r}"
-        )
-    return arr
+__all__ = ["ASSOCIATIONS", "FilterConfig", "MAP_ESTIMATES", "as_cov2"]
 
 
 @dataclass
@@ -44,7 +35,7 @@ class FilterConfig:
     ----------
     name : label written into results
     proposal : ``fastslam1`` (motion-model proposal) or ``fastslam2`` (proposal refined by the
-        observed landmarks)
+        observed landmarks); see :mod:`hybridslam.fastslam.proposal`
     particles : M
     resampler : ``multinomial``, ``stratified``, ``systematic`` or ``residual``
     resample_policy : ``ess`` (when ESS < ``resample_threshold`` * M), ``always`` or ``never``
@@ -53,10 +44,13 @@ class FilterConfig:
     odometry_cov : (2, 2) [(m/s)^2, (rad/s)^2] or None to take the episode's
     observation_cov : (2, 2) [m^2, rad^2] or None to take the episode's
     odometry_cov_scale, observation_cov_scale : inflation factors applied to either source
+        (:func:`hybridslam.noise.resolve_estimator_noise`)
     association : ``known`` (from ``obs_id``) or ``unknown``
-    stages : soft-computing stages (GA, PSO) in pipeline order; see :mod:`hybridslam.soft`
-    record_weights : record every epoch's log weights before and after each stage into the
-        run's ``extras["weights"]`` (see :func:`hybridslam.soft.weights_record_arrays`)
+    association_options : see :class:`hybridslam.association.AssociationOptions`
+    stages : soft-computing stages (GA, PSO) in pipeline order, as mappings with a ``kind``
+        or as stage objects; see :mod:`hybridslam.soft`
+    record_weights : record every epoch's log weights before and after each stage
+        (the ``stage_weights`` collector; :func:`hybridslam.soft.weights_record_arrays`)
     """
 
     name: str = "fastslam1"
@@ -76,21 +70,42 @@ class FilterConfig:
     record_weights: bool = False
 
     def __post_init__(self):
-        _choice("proposal", self.proposal, PROPOSALS)
-        _choice("resampler", self.resampler, tuple(RESAMPLERS))
-        _choice("resample_policy", self.resample_policy, RESAMPLE_POLICIES)
-        _choice("map_estimate", self.map_estimate, MAP_ESTIMATES)
-        _choice("association", self.association, ASSOCIATIONS)
-        if int(self.particles) != self.particles or self.particles < 1:
-            raise ConfigError(f"particles must be a positive integer, got {self.particles!r}")
-        self.particles = int(self.particles)
-        if not 0.0 < float(self.resample_threshold) <= 1.0:
-            raise ConfigError(
-                f"resample_threshold must lie in (0, 1], got {self.resample_threshold!r}"
-            )
+        check_choice("", "proposal", self.proposal, tuple(PROPOSALS))
+        check_choice("", "resampler", self.resampler, tuple(RESAMPLERS))
+        check_choice("", "resample_policy", self.resample_policy, RESAMPLE_POLICIES)
+        check_choice("", "map_estimate", self.map_estimate, MAP_ESTIMATES)
+        check_choice("", "association", self.association, ASSOCIATIONS)
+        self.particles = check_int("", "particles", self.particles, lo=1)
+        check_number("", "resample_threshold", self.resample_threshold, lo=0.0, hi=1.0,
+                     lo_open=True)
         for name in ("odometry_cov_scale", "observation_cov_scale"):
-            if not float(getattr(self, name)) > 0:
-                raise ConfigError(f"{name} must be positive, got {getattr(self, name)!r}")
+            check_number("", name, getattr(self, name), lo=0.0, lo_open=True)
         for name in ("odometry_cov", "observation_cov"):
             if getattr(self, name) is not None:
                 setattr(self, name, as_cov2(name, getattr(self, name)))
+        self.stages = self._built_stages(self.stages, "stages")
+
+    @staticmethod
+    def _built_stages(stages, where):
+        from .soft import build_stages
+
+        if isinstance(stages, (list, tuple)) and all(callable(s) for s in stages):
+            return list(stages)  # stage objects, already built
+        return build_stages(stages, where=where)
+
+    @classmethod
+    def from_mapping(cls, spec: Mapping, where: str = "variant") -> FilterConfig:
+        """Build and validate from a variant mapping (``conf/variant/*.yaml``); unknown keys and
+        bad values are errors naming ``where.key``."""
+        spec = check_keys(spec, FIELDS | IGNORED_KEYS, where)
+        for key in IGNORED_KEYS:
+            spec.pop(key, None)
+        stages = spec.pop("stages", None) or []
+        built = cls._built_stages(stages, f"{where}.stages")
+        try:
+            return cls(**spec, stages=built)
+        except ConfigError as err:
+            raise ConfigError(f"{where}: {err}") from err
+
+
+FIELDS = frozenset(f.name for f in dataclasses.fields(FilterConfig))

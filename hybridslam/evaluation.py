@@ -1,4 +1,4 @@
-"""Score a :class:`~hybridslam.runner.RunResult` against an episode's ground truth.
+"""Score a :class:`~hybridslam.result.RunResult` against an episode's ground truth.
 
 The keys of :func:`evaluate` are the ones ``metrics.json`` carries; their formulas are in
 ``docs/metrics.md``. Keys that need truth the episode lacks are ``None``.
@@ -90,6 +90,8 @@ def evaluate(result, episode: Episode) -> dict:
                 episode.landmark_ids, episode.landmarks,
             )
             out.update(al)
+    # the collectors' figures (``ga_moved``, ``pso_accepted``), then the estimator's own facts
+    out.update(result.summary)
     out.update({k: v for k, v in result.extras.items() if isinstance(v, (int, float, str))})
     return {k: _plain(v) for k, v in out.items()}
 

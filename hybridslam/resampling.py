@@ -28,8 +28,10 @@ All are vectorised: one ``np.searchsorted`` over the cumulative weights (and one
 for the deterministic part of ``residual``), never a Python loop over particles.
 
 Select a scheme by name with :func:`get_resampler`; decide *when* to resample with
-:func:`should_resample` (the effective sample size :func:`effective_sample_size` is computed
-from the logs, so weights far below ``exp(-745)`` do not underflow to a division by zero).
+:func:`should_resample`; :class:`ResamplingPolicy` is the two together (a scheme wrapped by its
+policy, as Stone Soup's ``ESSResampler`` wraps a resampler), the one object a filter calls.
+The effective sample size :func:`effective_sample_size` is computed from the
+logs, so weights far below ``exp(-745)`` do not underflow to a division by zero.
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ from .errors import ConfigError
 __all__ = [
     "RESAMPLERS",
     "RESAMPLE_POLICIES",
+    "ResamplingPolicy",
     "effective_sample_size",
     "get_resampler",
     "multinomial",
@@ -213,3 +216,26 @@ def get_resampler(name: str):
         raise ConfigError(
             f"resampler {name!r} is unknown; choose one of {sorted(RESAMPLERS)}"
         ) from err
+
+
+class ResamplingPolicy:
+    """A scheme and when to apply it: ``indices = policy(log_weights, rng)``, None when the
+    policy says not now (see :func:`should_resample`).
+
+    Parameters
+    ----------
+    scheme : a name in :data:`RESAMPLERS` or a scheme ``(log_weights, rng) -> indices``
+    policy : ``ess`` (resample when ``ESS < threshold * M``), ``always`` or ``never``
+    threshold : the ESS fraction in (0, 1]
+    """
+
+    def __init__(self, scheme="systematic", policy: str = "ess", threshold: float = 0.75):
+        self.scheme = get_resampler(scheme) if isinstance(scheme, str) else scheme
+        should_resample(np.zeros(1), policy, threshold)  # checks policy and threshold now
+        self.policy = policy
+        self.threshold = threshold
+
+    def __call__(self, log_weights, rng: np.random.Generator) -> np.ndarray | None:
+        if not should_resample(log_weights, self.policy, self.threshold):
+            return None
+        return self.scheme(log_weights, rng)

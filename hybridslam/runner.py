@@ -12,70 +12,19 @@ a closed-loop recording through :func:`run_filter` reproduces its numbers.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass, field
 
 import numpy as np
 
+from .collect import Block, EpochEvent, ScanEnd, check_names, default_collectors
 from .config import FilterConfig
 from .episode import Episode
 from .errors import ConfigError
-from .estimates import map_estimate, pose_estimate
+from .estimates import map_estimate
+from .fastslam import FastSLAM
+from .noise import resolve_estimator_noise
+from .result import RunResult
 
-
-@dataclass
-class RunResult:
-    """Estimates over time and the run's bookkeeping.
-
-    Attributes
-    ----------
-    variant : name of the configuration
-    seed : the filter's seed
-    pose_mean : (K, 3) weighted mean pose after each control step [m, m, rad]
-    pose_cov : (K, 3, 3) its covariance
-    best_pose : (K, 3) the highest-weight particle's pose
-    epoch_step : (E,) control step of each observation epoch
-    neff : (E,) effective sample size after each epoch's weight update
-    ancestors : (E,) distinct initial ancestors alive after each epoch
-    resampled : (E,) bool
-    landmark_ids : (L,) ids of the estimated landmarks (slot numbers where ids are unknown)
-    landmark_mean : (L, 2) [m]; landmark_cov : (L, 2, 2) [m^2]
-    filter_wall_s : wall time spent in the filter (prediction, update, estimates) [s]
-    total_wall_s : wall time of the whole call [s]
-    extras : variant-specific records (per-stage weights, association statistics)
-    """
-
-    variant: str
-    seed: int
-    pose_mean: np.ndarray
-    pose_cov: np.ndarray
-    best_pose: np.ndarray
-    epoch_step: np.ndarray
-    neff: np.ndarray
-    ancestors: np.ndarray
-    resampled: np.ndarray
-    landmark_ids: np.ndarray
-    landmark_mean: np.ndarray
-    landmark_cov: np.ndarray
-    particles: int
-    filter_wall_s: float = 0.0
-    total_wall_s: float = 0.0
-    extras: dict = field(default_factory=dict)
-
-    @property
-    def resamples(self) -> int:
-        return int(np.sum(self.resampled))
-
-
-def resolve_noise(config: FilterConfig, episode: Episode) -> tuple[np.ndarray, np.ndarray]:
-    """The odometry and observation covariances the filter assumes: the config's where set,
-    else the episode's nominal ones; either scaled by the config's inflation factors."""
-    odo = config.odometry_cov if config.odometry_cov is not None else episode.odometry_cov
-    obs = config.observation_cov if config.observation_cov is not None else episode.observation_cov
-    if odo is None:
-        raise ConfigError("odometry_cov is set neither in the filter config nor in the episode")
-    if obs is None:
-        raise ConfigError("observation_cov is set neither in the filter config nor in the episode")
-    return odo * config.odometry_cov_scale, obs * config.observation_cov_scale
+__all__ = ["OnlineRun", "RunResult", "run_filter", "split_epochs"]
 
 
 def split_epochs(obs_step, obs_id):
@@ -104,60 +53,38 @@ def split_epochs(obs_step, obs_id):
     return epochs
 
 
-def make_filter(config: FilterConfig, initial_pose, odometry_cov, observation_cov, rng):
-    """Build the filter a configuration names, with its soft-computing stages attached."""
-    from .fastslam import FastSLAM
-
-    needs_prior = any(getattr(s, "needs_prior", False) for s in config.stages)
-    filt = FastSLAM(config, initial_pose, odometry_cov, observation_cov, rng, needs_prior)
-    for stage in config.stages:
-        stage.attach(filt)
-    return filt
-
-
 class OnlineRun:
-    """Drive a filter step by step and record its estimates (see the module docstring).
+    """Drive a filter step by step and record what the collectors collect (module docstring).
 
-    ``step`` takes one control step and the observations taken after it.
+    ``step`` takes one control step and the observations taken after it. ``collect``: more
+    :class:`~hybridslam.collect.Collector` objects besides the default set.
     """
 
     def __init__(self, config: FilterConfig, initial_pose, odometry_cov, observation_cov,
-                 seed: int, n_steps_hint: int = 0):
+                 seed: int, n_steps_hint: int = 0, collect=()):
         self.config = config
         self.seed = int(seed)
-        self.filter = make_filter(
+        self.filter = FastSLAM(
             config, initial_pose, odometry_cov, observation_cov, np.random.default_rng(seed)
         )
-        self._means, self._covs, self._best = [], [], []
-        self._epoch_step, self._neff, self._anc, self._res = [], [], [], []
+        defaults = default_collectors(config)
+        self.track, self.epoch_stats = defaults[0], defaults[1]
+        self.collectors = defaults + list(collect)
+        check_names(self.collectors)
         # unknown association: the episode rows of each scan, to score the association
         self._scan_rows: list[np.ndarray] = []
         self._n_obs = 0
+        self._n_epochs = 0
         self.filter_wall_s = 0.0
-
-    def _record_block(self, path):
-        f = self.filter
-        w = f.particles.weights()
-        covs = f.path_pose_covs if self.config.proposal == "fastslam2" else None
-        mean, cov = pose_estimate(path, w, covs)
-        self._means.append(mean)
-        self._covs.append(cov)
-        self._best.append(path[:, int(np.argmax(w))])
-
-    def _replace_last_estimate(self):
-        f = self.filter
-        w = f.particles.weights()
-        covs = f.particles.pose_covs if self.config.proposal == "fastslam2" else None
-        mean, cov = pose_estimate(f.particles.poses, w, covs)
-        self._means[-1][-1] = mean
-        self._covs[-1][-1] = cov
-        self._best[-1][-1] = f.particles.poses[int(np.argmax(w))]
 
     def advance(self, odometry, dt):
         """Predict through ``B`` steps (B, 2), (B,) without observations."""
         t0 = time.perf_counter()
-        path = self.filter.predict(odometry, dt)
-        self._record_block(path)
+        f = self.filter
+        path = f.predict(odometry, dt)
+        block = Block(path, f.particles.weights(), f.path_pose_covs)
+        for c in self.collectors:
+            c.on_block(block)
         self.filter_wall_s += time.perf_counter() - t0
 
     def observe(self, step, z, ids):
@@ -177,11 +104,14 @@ class OnlineRun:
                 rep = f.update(z[rows], ids[rows])
             else:
                 rep = f.update_unknown(z[rows])
-            self._epoch_step.append(step)
-            self._neff.append(rep.neff)
-            self._anc.append(rep.ancestors)
-            self._res.append(rep.resampled)
-        self._replace_last_estimate()
+            event = EpochEvent(self._n_epochs, step, z[rows], ids[rows], rep.neff,
+                               rep.resampled, rep.ancestors, f.particles, rep.record)
+            self._n_epochs += 1
+            for c in self.collectors:
+                c.on_epoch(event)
+        scan = ScanEnd(step, f.particles, f.particles.weights(), f.pose_covs())
+        for c in self.collectors:
+            c.on_scan(scan)
         self.filter_wall_s += time.perf_counter() - t0
 
     def step(self, odometry_row, dt, z=None, ids=None, step_index=None):
@@ -191,7 +121,7 @@ class OnlineRun:
 
     def pose_estimate(self):
         """The latest weighted mean pose (3,)."""
-        return self._means[-1][-1].copy()
+        return self.track.latest()
 
     def finish(self, total_wall_s: float = 0.0, obs_true_id=None) -> RunResult:
         """The run's :class:`RunResult`. With unknown association the map is the best
@@ -212,7 +142,7 @@ class OnlineRun:
         )
         ids = slots if unknown else f.slot_ids[slots]
         self.filter_wall_s += time.perf_counter() - t0
-        extras = getattr(f, "extras", {})
+        extras = {}
         if unknown:
             extras["ids_are_slots"] = True
             if obs_true_id is not None and f.associator is not None:
@@ -220,20 +150,21 @@ class OnlineRun:
                 extras.update(f.associator.statistics(
                     best, self._scan_rows, np.asarray(obs_true_id), known[best]
                 ))
-
-        def cat(xs, shape):
-            return np.concatenate(xs) if xs else np.zeros(shape)
-
+        records = {c.name: c.result() for c in self.collectors}
+        summary = {}
+        for c in self.collectors:
+            summary.update(c.summary())
+        track, stats = records[self.track.name], records[self.epoch_stats.name]
         return RunResult(
             variant=self.config.name,
             seed=self.seed,
-            pose_mean=cat(self._means, (0, 3)),
-            pose_cov=cat(self._covs, (0, 3, 3)),
-            best_pose=cat(self._best, (0, 3)),
-            epoch_step=np.asarray(self._epoch_step, dtype=np.int64),
-            neff=np.asarray(self._neff, dtype=float),
-            ancestors=np.asarray(self._anc, dtype=np.int64),
-            resampled=np.asarray(self._res, dtype=bool),
+            pose_mean=track["pose_mean"],
+            pose_cov=track["pose_cov"],
+            best_pose=track["best_pose"],
+            epoch_step=stats["epoch_step"],
+            neff=stats["neff"],
+            ancestors=stats["ancestors"],
+            resampled=stats["resampled"],
             landmark_ids=np.asarray(ids, dtype=np.int64),
             landmark_mean=lm_mean,
             landmark_cov=lm_cov,
@@ -241,19 +172,23 @@ class OnlineRun:
             filter_wall_s=self.filter_wall_s,
             total_wall_s=total_wall_s,
             extras=extras,
+            records=records,
+            summary=summary,
         )
 
 
 def run_filter(episode: Episode, config: FilterConfig, seed: int = 0,
-               progress=None) -> RunResult:
+               progress=None, collect=()) -> RunResult:
     """Run ``config`` over ``episode`` with ``seed``; see :class:`RunResult`.
 
     ``progress`` is an optional ``callable(steps_done, total_steps)``, called after every
     observation epoch and at the end (for a progress bar; its time counts as the runner's).
+    ``collect``: collectors besides the default set (:mod:`hybridslam.collect`).
     """
     t_start = time.perf_counter()
-    odo_cov, obs_cov = resolve_noise(config, episode)
-    run = OnlineRun(config, episode.initial_pose, odo_cov, obs_cov, seed)
+    odo_cov, obs_cov = resolve_estimator_noise(config, episode.odometry_cov,
+                                               episode.observation_cov)
+    run = OnlineRun(config, episode.initial_pose, odo_cov, obs_cov, seed, collect=collect)
     if config.association == "known" and np.any(episode.obs_id < 0):
         raise ConfigError(
             "the episode has observations with unknown association (obs_id -1); "

@@ -30,7 +30,7 @@ from hybridslam.models.observation import (
     predict_observation,
 )
 from hybridslam.synthetic import simulate_episode
-from hybridslam.variants import BASELINE_RUNNERS, run_variant
+from hybridslam.variants import ESTIMATORS, run_variant
 
 HAS_GTSAM = importlib.util.find_spec("gtsam") is not None
 OBS_COV = np.diag([0.1**2, np.deg2rad(1.0) ** 2])
@@ -215,7 +215,7 @@ def test_ekf_slam_with_unknown_association_maps_each_landmark_once():
 # --- dispatch and errors --------------------------------------------------------------------
 def test_baselines_are_registered_and_unknown_keys_are_named(episode):
     run_variant(episode, {"kind": "dead_reckoning"})  # loads the registry
-    assert {"dead_reckoning", "ekf_slam", "smoothing"} <= set(BASELINE_RUNNERS)
+    assert set(ESTIMATORS) == {"particle_filter", "dead_reckoning", "ekf_slam", "smoothing"}
     with pytest.raises(ConfigError, match="particles"):
         run_variant(episode, {"kind": "ekf_slam", "particles": 10})
     with pytest.raises(ConfigError, match="'kalman'.*dead_reckoning"):

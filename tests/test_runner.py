@@ -11,7 +11,8 @@ from hybridslam.config import FilterConfig
 from hybridslam.episode import Episode
 from hybridslam.errors import ConfigError
 from hybridslam.evaluation import evaluate
-from hybridslam.runner import OnlineRun, resolve_noise, run_filter, split_epochs
+from hybridslam.noise import resolve_estimator_noise
+from hybridslam.runner import OnlineRun, run_filter, split_epochs
 from hybridslam.synthetic import simulate_episode, square_world
 from hybridslam.variants import filter_config_from_mapping
 
@@ -168,19 +169,30 @@ def test_variant_mapping():
 
 def test_resolve_noise_precedence_and_scales():
     ep = _tiny_episode([1], [0])
-    odo, obs = resolve_noise(FilterConfig(), ep)
+    noise = resolve_estimator_noise(FilterConfig(), ep.odometry_cov, ep.observation_cov)
+    assert (noise.odometry_source, noise.observation_source) == ("nominal", "nominal")
+    odo, obs = noise
     np.testing.assert_array_equal(odo, ep.odometry_cov)
     np.testing.assert_array_equal(obs, ep.observation_cov)
     cfg = FilterConfig(odometry_cov=[0.5, 0.1], odometry_cov_scale=2.0, observation_cov_scale=3.0)
-    odo, obs = resolve_noise(cfg, ep)
+    noise = resolve_estimator_noise(cfg, ep.odometry_cov, ep.observation_cov)
+    assert noise.odometry_source == "variant" and noise.observation_source == "nominal"
+    odo, obs = noise
     np.testing.assert_allclose(odo, np.diag([0.5, 0.02]))
+    # a variant mapping resolves as its FilterConfig does
+    spec = {"odometry_cov": [0.5, 0.1], "odometry_cov_scale": 2.0, "observation_cov_scale": 3.0}
+    for a, b in zip(resolve_estimator_noise(spec, ep.odometry_cov, ep.observation_cov),
+                    (odo, obs), strict=True):
+        np.testing.assert_array_equal(a, b)
+    with pytest.raises(ConfigError, match="here: observation_cov_scale"):
+        resolve_estimator_noise({"observation_cov_scale": 0}, ep.odometry_cov, None, "here")
     np.testing.assert_allclose(obs, 3.0 * ep.observation_cov)
     bare = Episode(**{**ep.arrays(), "odometry_cov": None})
     with pytest.raises(ConfigError, match="odometry_cov"):
         run_filter(bare, FilterConfig(particles=3))
     bare = Episode(**{**ep.arrays(), "observation_cov": None})
     with pytest.raises(ConfigError, match="observation_cov"):
-        resolve_noise(FilterConfig(), bare)
+        resolve_estimator_noise(FilterConfig(), bare.odometry_cov, bare.observation_cov)
 
 
 @pytest.mark.parametrize("proposal", ["fastslam1", "fastslam2"])

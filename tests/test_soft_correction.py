@@ -1,4 +1,4 @@
-"""Corrected moves (hybridslam.soft.correction): importance weights, Metropolis-Hastings, and
+"""Corrected moves (hybridslam.soft.moves): importance weights, Metropolis-Hastings, and
 what the faithful moves do to one epoch's posterior (they count the observation twice)."""
 
 from __future__ import annotations
@@ -9,16 +9,11 @@ from scipy.stats import multivariate_normal
 
 from hybridslam.angles import wrap_angle
 from hybridslam.estimates import pose_estimate
-from hybridslam.fastslam import Epoch
+from hybridslam.fastslam import Epoch, EpochContext, FastSLAM
 from hybridslam.models.observation import predict_observation
-from hybridslam.runner import make_filter
-from hybridslam.soft.correction import (
-    apply_moves,
-    choose_between,
-    laplace_cov,
-    metropolis_accept,
-)
+from hybridslam.soft.moves import ImportanceMove, choose_between, metropolis_accept
 from hybridslam.soft.posegauss import PoseGaussian, sample_pose_gaussian
+from hybridslam.soft.target import laplace_cov
 from hybridslam.variants import filter_config_from_mapping
 
 ODO_COV = np.diag([0.3**2, np.deg2rad(3.0) ** 2])
@@ -41,8 +36,8 @@ def _numeric_jacobian(f, x, eps=1e-6):
 
 def _hand_epoch(m=3):
     """A filter whose particles know landmark 0, and an epoch observing it."""
-    filt = make_filter(filter_config_from_mapping({"particles": m}), np.zeros(3), ODO_COV,
-                       OBS_COV, np.random.default_rng(7))
+    filt = FastSLAM(filter_config_from_mapping({"particles": m}), np.zeros(3), ODO_COV,
+                    OBS_COV, np.random.default_rng(7))
     slots = filt.slots_for_ids([0])
     p = filt.particles
     rng = np.random.default_rng(8)
@@ -59,16 +54,21 @@ def _hand_epoch(m=3):
     epoch = Epoch(z=z, slots=np.array(s), mu=p.means[rows, s], S=p.covs[rows, s],
                   known=p.known[rows, s], prior_mean=p.poses.copy(), prior_cov=prior_cov,
                   log_weights_before=p.log_weights.copy())
-    return filt, epoch
+    return EpochContext(p, epoch, filt.rng, OBS_COV), epoch
 
 
 def test_importance_weight_is_prior_times_likelihood_over_proposal_on_a_hand_example():
-    filt, epoch = _hand_epoch()
+    ctx, epoch = _hand_epoch()
     centres = epoch.prior_mean + [0.02, -0.01, 0.003]
     scale = 1.3
-    apply_moves(filt, epoch, centres, np.ones(3, bool), "importance", "proposal", scale, "t")
-    filt.commit(epoch)  # the filter's own update adds the likelihood at the new pose
-    x_new = filt.particles.poses
+    before = ctx.particles.poses.copy()
+    ImportanceMove("proposal", scale).apply(ctx, "t", centres, np.ones(3, bool))
+    ctx.commit()  # the filter's own update adds the likelihood at the new pose
+    x_new = ctx.particles.poses
+    (event,) = ctx.record.moves  # the move reports what it moved
+    assert event.label == "t" and event.proposed == 3 and event.indices.tolist() == [0, 1, 2]
+    np.testing.assert_array_equal(event.before, before)
+    np.testing.assert_array_equal(event.after, x_new)
     for m in range(3):
         lm, S = epoch.mu[m, 0], epoch.S[m, 0]
         c = centres[m]
@@ -91,9 +91,10 @@ def test_importance_weight_is_prior_times_likelihood_over_proposal_on_a_hand_exa
         nu = dev(np.r_[epoch.z[0], 0.0], np.r_[_h(x_new[m], lm), 0.0])[:2]
         log_lik = multivariate_normal(np.zeros(2), Hm_x @ S @ Hm_x.T + OBS_COV).logpdf(nu)
         expected = epoch.log_weights_before[m] + log_prior + log_lik - log_q
-        assert filt.particles.log_weights[m] == pytest.approx(expected, rel=1e-6, abs=1e-6)
-        np.testing.assert_allclose(laplace_cov(c[None], epoch.take([m]), OBS_COV),
-                                   np.linalg.inv(info)[None], rtol=1e-5, atol=1e-12)
+        assert ctx.particles.log_weights[m] == pytest.approx(expected, rel=1e-6, abs=1e-6)
+        one = EpochContext(ctx.particles.take([m]), epoch.take([m]), ctx.rng, OBS_COV)
+        np.testing.assert_allclose(laplace_cov(c[None], one), np.linalg.inv(info)[None],
+                                   rtol=1e-5, atol=1e-12)
 
 
 def test_metropolis_with_the_target_as_proposal_always_accepts():
@@ -105,7 +106,7 @@ def test_metropolis_with_the_target_as_proposal_always_accepts():
     x_old = sample_pose_gaussian(mean, cov, rng)
     x_new = sample_pose_gaussian(mean, cov, rng)
     lp_new, lp_old = target.logpdf(x_new), target.logpdf(x_old)
-    assert np.all(metropolis_accept(lp_new, lp_old, lp_new, lp_old, rng))
+    assert np.all(metropolis_accept(lp_new - lp_old, lp_old - lp_new, rng))
 
 
 def test_independence_metropolis_keeps_the_target():
@@ -119,7 +120,7 @@ def test_independence_metropolis_keeps_the_target():
     x = sample_pose_gaussian(t_mean, t_cov, rng)
     for _ in range(3):
         y = sample_pose_gaussian(q_mean, q_cov, rng)
-        acc = metropolis_accept(target.logpdf(y), target.logpdf(x), q.logpdf(y), q.logpdf(x),
+        acc = metropolis_accept(target.logpdf(y) - target.logpdf(x), q.logpdf(x) - q.logpdf(y),
                                 rng)
         assert 0.3 < acc.mean() < 0.95  # a real test: many moves, some rejections
         x = np.where(acc[:, None], y, x)
@@ -155,7 +156,7 @@ def _posterior(stages, m, seed):
     epoch from the exact start (so every particle has the same map)."""
     cfg = filter_config_from_mapping(
         {"particles": m, "resample_policy": "never", "stages": stages})
-    f = make_filter(cfg, np.zeros(3), ODO_COV, OBS_COV, np.random.default_rng(seed))
+    f = FastSLAM(cfg, np.zeros(3), ODO_COV, OBS_COV, np.random.default_rng(seed))
     f.update(predict_observation(np.zeros(3), LANDMARKS), np.array([0, 1]))
     f.predict(np.tile([3.0, 0.1], (40, 1)), np.full(40, 0.025))
     z = predict_observation(np.array([3.0, 0.2, 0.1]), LANDMARKS) + [[0.05, 0.01], [-0.1, 0.01]]

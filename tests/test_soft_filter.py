@@ -20,8 +20,9 @@ import yaml
 
 from hybridslam.errors import ConfigError
 from hybridslam.evaluation import evaluate
+from hybridslam.fastslam import FastSLAM
 from hybridslam.metrics import rmse_position
-from hybridslam.runner import make_filter, run_filter
+from hybridslam.runner import OnlineRun, run_filter
 from hybridslam.soft import GAStage, PSOStage, build_stages, weights_record_arrays
 from hybridslam.synthetic import simulate_episode, square_world
 from hybridslam.variants import filter_config_from_mapping
@@ -58,7 +59,7 @@ def _episode(seed, steps=1200, n_landmarks=60):
         ([{"kind": "ga", "placement": "proposal"}], "variant.stages[0].placement"),
         ([{"kind": "pso", "topology": "ring"}], "variant.stages[0].topology"),
         ([{"kind": "pso", "placement": "after_resampling", "correction": "importance"}],
-         "follow resampling"),
+         "cannot sit at placement='after_resampling'"),
         ([{"kind": "pso", "correction": "metropolis", "topology": "swarm"}], "topology"),
         ([{"kind": "pso", "c1": "fast"}], "variant.stages[0].c1"),
         ([{"kind": "pso", "record_weights": "yes"}], "record_weights"),
@@ -80,15 +81,15 @@ def test_stage_lists_must_be_lists_and_labels_unique():
 
 def test_stages_attach_where_their_placement_says():
     cfg = filter_config_from_mapping(_variant("ga_pso_fastslam"))
-    filt = make_filter(cfg, np.zeros(3), np.eye(2) * 0.01, np.eye(2) * 0.01,
-                       np.random.default_rng(0))
+    filt = FastSLAM(cfg, np.zeros(3), np.eye(2) * 0.01, np.eye(2) * 0.01,
+                    np.random.default_rng(0))
     assert filt.track_prior
-    assert [type(s) for s in filt.weight_stages] == [GAStage]
-    assert [type(s) for s in filt.resampled_stages] == [PSOStage]
+    assert [type(s) for s in filt.stages["weights"]] == [GAStage]
+    assert [type(s) for s in filt.stages["after_resampling"]] == [PSOStage]
     cfg = filter_config_from_mapping(_variant("pso_fastslam"))
-    filt = make_filter(cfg, np.zeros(3), np.eye(2) * 0.01, np.eye(2) * 0.01,
-                       np.random.default_rng(0))
-    assert [type(s) for s in filt.proposal_stages] == [PSOStage]
+    filt = FastSLAM(cfg, np.zeros(3), np.eye(2) * 0.01, np.eye(2) * 0.01,
+                    np.random.default_rng(0))
+    assert [type(s) for s in filt.stages["proposal"]] == [PSOStage]
 
 
 # --- running --------------------------------------------------------------------------------
@@ -105,13 +106,14 @@ def test_every_variant_file_runs_and_is_deterministic(short_episode, name):
     c = run_filter(short_episode, cfg, seed=4)
     np.testing.assert_array_equal(a.pose_mean, b.pose_mean)
     np.testing.assert_array_equal(a.landmark_mean, b.landmark_mean)
-    assert a.extras == b.extras
+    assert a.summary == b.summary and a.extras == b.extras
     assert not np.array_equal(a.pose_mean, c.pose_mean)
     assert np.all(np.isfinite(a.pose_mean)) and np.all(np.isfinite(a.pose_cov))
     assert rmse_position(a.pose_mean, short_episode.truth_pose) < 1.0
     # a record of how often each stage ran, one call per epoch
     for stage in cfg.stages:
-        assert a.extras[f"{stage.label}_epochs"] == len(a.epoch_step)
+        assert a.summary[f"{stage.label}_epochs"] == len(a.epoch_step)
+        assert a.records["moves"][stage.label].epochs == len(a.epoch_step)
 
 
 def test_a_user_composed_pipeline_runs(short_episode):
@@ -125,16 +127,20 @@ def test_a_user_composed_pipeline_runs(short_episode):
     res = run_filter(short_episode, filter_config_from_mapping(
         {"particles": 20, "proposal": "fastslam2", "stages": stages}), seed=0)
     assert np.all(np.isfinite(res.pose_mean))
-    assert {"pso_epochs", "ga_epochs", "pso_2_epochs", "ga_2_epochs"} <= set(res.extras)
+    assert {"pso_epochs", "ga_epochs", "pso_2_epochs", "ga_2_epochs"} <= set(res.summary)
     for label in ("pso", "ga", "pso_2"):
-        assert 0.0 < res.extras[f"{label}_acceptance"] <= 1.0
+        assert 0.0 < res.summary[f"{label}_acceptance"] <= 1.0
+        moves = res.records["moves"][label]
+        assert res.summary[f"{label}_acceptance"] == moves.accepted / moves.proposed
+    # the faithful GA counts moves, not acceptances
+    assert res.summary["ga_2_moved"] > 0 and "ga_2_accepted" not in res.summary
 
 
 def test_weight_records_show_the_ga_raising_the_weak_weights(short_episode):
     spec = _variant("ga_fastslam", particles=30)
     spec["stages"][0]["record_weights"] = True
     res = run_filter(short_episode, filter_config_from_mapping(spec), seed=1)
-    arr = weights_record_arrays(res.extras)
+    arr = weights_record_arrays(res)
     e = len(res.epoch_step)
     assert arr["log_weights_before"].shape == arr["log_weights_after"].shape == (e, 30)
     assert arr["epoch"].tolist() == list(range(e)) and set(arr["stage"]) == {"ga"}
@@ -143,25 +149,27 @@ def test_weight_records_show_the_ga_raising_the_weak_weights(short_episode):
     assert np.mean(arr["ess_after"]) > 1.1 * np.mean(arr["ess_before"])
     assert np.mean(arr["spread_after"]) < np.mean(arr["spread_before"])
     assert np.mean(arr["ess_after"] >= arr["ess_before"] - 1e-9) > 0.9
-    empty = weights_record_arrays({})
+    empty = weights_record_arrays([])
     assert empty["log_weights_before"].shape == (0, 0) and empty["ess_after"].shape == (0,)
 
 
-def test_record_weights_flag_in_extras_records_every_stage(short_episode):
-    cfg = filter_config_from_mapping(_variant("ga_pso_fastslam_c", particles=20))
-    filt = make_filter(cfg, short_episode.initial_pose, short_episode.odometry_cov,
-                       short_episode.observation_cov, np.random.default_rng(0))
-    filt.extras["record_weights"] = True
+def test_record_weights_flag_of_the_config_records_every_stage(short_episode):
+    cfg = filter_config_from_mapping(_variant("ga_pso_fastslam_c", particles=20,
+                                              record_weights=True))
+    run = OnlineRun(cfg, short_episode.initial_pose, short_episode.odometry_cov,
+                    short_episode.observation_cov, seed=0)
     z = np.stack([short_episode.obs_range, short_episode.obs_bearing], axis=1)
     steps = np.unique(short_episode.obs_step)[:5]
     prev = 0
     for k in steps:
-        filt.predict(short_episode.odometry[prev:k + 1], short_episode.control_dt[prev:k + 1])
+        run.advance(short_episode.odometry[prev:k + 1], short_episode.control_dt[prev:k + 1])
         prev = k + 1
         rows = short_episode.obs_step == k
-        filt.update(z[rows], short_episode.obs_id[rows])
-    arr = weights_record_arrays(filt.extras)
+        run.observe(k, z[rows], short_episode.obs_id[rows])
+    res = run.finish()
+    arr = weights_record_arrays(res)
     assert arr["stage"].tolist() == ["ga", "pso"] * len(steps)
+    assert arr["epoch"].tolist() == np.repeat(np.arange(len(steps)), 2).tolist()
 
 
 # --- the synthetic scenario -----------------------------------------------------------------
@@ -210,10 +218,10 @@ def test_weights_png_is_drawn_from_the_record(short_episode, tmp_path):
     for stage in spec["stages"]:
         stage["record_weights"] = True
     res = run_filter(short_episode, filter_config_from_mapping(spec), seed=0)
-    arrays = weights_record_arrays(res.extras)
+    arrays = weights_record_arrays(res)
     np.savez(tmp_path / "weights.npz", **arrays)
     loaded = dict(np.load(tmp_path / "weights.npz"))
     out = plot_weights(tmp_path / "weights.png", loaded, title="ga_pso_fastslam")
     assert out is not None and (tmp_path / "weights.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
-    assert plot_weights(tmp_path / "none.png", weights_record_arrays({})) is None
+    assert plot_weights(tmp_path / "none.png", weights_record_arrays([])) is None
     assert not (tmp_path / "none.png").exists()

@@ -5,9 +5,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from hybridslam.fastslam import FastSLAM
 from hybridslam.gaussian import sandwich
 from hybridslam.models.motion import block_pose_cov, motion_jacobians, propagate_block
-from hybridslam.runner import make_filter
 from hybridslam.variants import filter_config_from_mapping
 
 ODO_COV = np.array([[0.09, 0.002], [0.002, 0.003]])
@@ -39,7 +39,7 @@ def test_block_covariance_equals_the_step_recursion():
 
 def test_fastslam1_tracks_the_motion_prior_for_stages():
     cfg = filter_config_from_mapping({"particles": 5, "stages": [{"kind": "ga"}]})
-    filt = make_filter(cfg, np.zeros(3), ODO_COV, np.eye(2) * 0.01, np.random.default_rng(1))
+    filt = FastSLAM(cfg, np.zeros(3), ODO_COV, np.eye(2) * 0.01, np.random.default_rng(1))
     odometry = np.tile([2.0, 0.3], (12, 1))
     dt = np.full(12, 0.025)
     filt.predict(odometry[:5], dt[:5])  # two blocks before the epoch, as a closed loop does

@@ -1,8 +1,7 @@
 """Estimators that are not particle filters, run as variants (``kind: NAME``).
 
-Importing this package registers their runners in
-:data:`hybridslam.variants.BASELINE_RUNNERS`; :func:`hybridslam.variants.run_variant` does so
-on demand. Each runner is ``runner(episode, spec, seed) -> RunResult``; ``docs/baselines.md``
+Each runner is ``runner(episode, spec, seed) -> RunResult``;
+:data:`hybridslam.estimators.ESTIMATORS` maps the kinds to them and ``docs/baselines.md``
 describes them.
 
 =================  =====================================================================
@@ -14,17 +13,8 @@ kind               estimator
 =================  =====================================================================
 """
 
-from ..variants import BASELINE_RUNNERS
 from .dead_reckoning import run_dead_reckoning
 from .ekf_slam import run_ekf_slam
 from .smoothing import run_smoothing
-
-BASELINE_RUNNERS.update(
-    {
-        "dead_reckoning": run_dead_reckoning,
-        "ekf_slam": run_ekf_slam,
-        "smoothing": run_smoothing,
-    }
-)
 
 __all__ = ["run_dead_reckoning", "run_ekf_slam", "run_smoothing"]

@@ -1,5 +1,6 @@
-"""What the baselines share: their variant mapping, the noise they assume, their RunResult,
-and the comparison of a run with a reference run where no truth exists."""
+"""What the baselines share: their variant mapping, the noise they assume
+(:func:`hybridslam.noise.resolve_estimator_noise`, as every estimator), their RunResult, and the
+comparison of a run with a reference run where no truth exists."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from ..config import ASSOCIATIONS, FilterConfig
+from ..checks import check_choice, check_keys
+from ..config import ASSOCIATIONS
 from ..errors import ConfigError
 from ..metrics import (
     apply_rigid_2d,
@@ -16,7 +18,8 @@ from ..metrics import (
     rigid_align_2d,
     rmse,
 )
-from ..runner import RunResult, resolve_noise
+from ..noise import resolve_estimator_noise
+from ..result import RunResult
 
 # keys every baseline reads; a baseline may add its own
 COMMON_KEYS = {
@@ -28,29 +31,16 @@ ASSOCIATION_KEYS = {"association", "association_options"}
 
 def check_spec(spec: Mapping, allowed: set, where: str) -> dict:
     """The mapping as a dict; a key outside ``allowed`` is a ConfigError naming it."""
-    spec = dict(spec)
-    unknown = set(spec) - allowed
-    if unknown:
-        raise ConfigError(
-            f"{where}: unknown key(s) {', '.join(sorted(unknown))} for kind "
-            f"{spec.get('kind')!r}; known keys are {', '.join(sorted(allowed))}"
-        )
-    association = spec.get("association", "known")
-    if association not in ASSOCIATIONS:
-        raise ConfigError(f"{where}.association={association!r} is not one of "
-                          f"{', '.join(ASSOCIATIONS)}")
+    spec = check_keys(spec, allowed, f"{where} (kind {dict(spec).get('kind')!r})")
+    check_choice(where, "association", spec.get("association", "known"), ASSOCIATIONS)
     return spec
 
 
 def assumed_noise(spec: Mapping, episode, where: str) -> tuple[np.ndarray, np.ndarray]:
-    """``(odometry_cov, observation_cov)`` as a particle filter with the same keys would
-    assume them (:func:`hybridslam.runner.resolve_noise`)."""
-    keys = ("odometry_cov", "observation_cov", "odometry_cov_scale", "observation_cov_scale")
-    try:
-        config = FilterConfig(**{k: spec[k] for k in keys if k in spec})
-    except ConfigError as err:
-        raise ConfigError(f"{where}: {err}") from err
-    return resolve_noise(config, episode)
+    """``(odometry_cov, observation_cov)`` the variant's keys and the episode give
+    (:func:`hybridslam.noise.resolve_estimator_noise`, as for a particle filter)."""
+    return tuple(resolve_estimator_noise(spec, episode.odometry_cov, episode.observation_cov,
+                                         where))
 
 
 def associating_setup(spec: Mapping, episode, where: str = "variant"):

@@ -111,7 +111,7 @@ def place_landmark(pose, pose_cov, z, observation_cov):
 
 
 def run_dead_reckoning(episode, spec, seed: int = 0):
-    """``kind: dead_reckoning`` -> :class:`~hybridslam.runner.RunResult` (see module doc)."""
+    """``kind: dead_reckoning`` -> :class:`~hybridslam.result.RunResult` (see module doc)."""
     t_start = time.perf_counter()
     spec, odo_cov, obs_cov, unknown, options = associating_setup(spec, episode)
     t0 = time.perf_counter()

@@ -131,7 +131,7 @@ def ekf_compatibility(x, P, z, observation_cov):
 
 # --- the runner -----------------------------------------------------------------------------
 def run_ekf_slam(episode, spec, seed: int = 0):
-    """``kind: ekf_slam`` -> :class:`~hybridslam.runner.RunResult` (see the module doc)."""
+    """``kind: ekf_slam`` -> :class:`~hybridslam.result.RunResult` (see the module doc)."""
     t_start = time.perf_counter()
     spec, odo_cov, obs_cov, unknown, options = associating_setup(spec, episode)
     t0 = time.perf_counter()

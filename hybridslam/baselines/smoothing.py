@@ -92,7 +92,7 @@ def compose_pose(a, rel):
 
 
 def run_smoothing(episode, spec, seed: int = 0):
-    """``kind: smoothing`` -> :class:`~hybridslam.runner.RunResult` (see the module doc).
+    """``kind: smoothing`` -> :class:`~hybridslam.result.RunResult` (see the module doc).
 
     Extra keys: ``solver`` (``incremental``: ISAM2 over the keyframes in time order, then
     Levenberg-Marquardt from its estimate; ``batch``: Levenberg-Marquardt from dead reckoning),

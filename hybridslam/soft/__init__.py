@@ -10,38 +10,69 @@ A variant's ``stages`` list holds mappings, each with a ``kind`` and that stage'
 :class:`~hybridslam.errors.ConfigError` naming ``where[i].key``); the filter calls each at its
 place in the epoch: ``proposal`` (after the pose sample, before the update), ``weights`` (after
 the weights, before resampling) or ``after_resampling``. Stages compose freely and in order.
+``kind`` is a key of :data:`STAGE_KINDS` or ``module:Class`` (a :class:`Stage` subclass of
+one's own, with its ``Options``).
 
+- :mod:`hybridslam.soft.stage`: the shape of a stage (``label``, ``placement``,
+  ``needs_prior``, ``centres(ctx)``) and how it is called;
 - :mod:`hybridslam.soft.ga`: GA-FastSLAM's stage (weights placement);
 - :mod:`hybridslam.soft.pso`: PSO-FastSLAM's stage (proposal or after resampling);
-- :mod:`hybridslam.soft.correction`: faithful or corrected (importance, Metropolis) moves;
-- :mod:`hybridslam.soft.record`: per-epoch weights before and after each stage.
+- :mod:`hybridslam.soft.moves`: the moves that apply a stage's centres, faithful or corrected
+  (importance, Metropolis);
+- :mod:`hybridslam.soft.target`: the per-particle target and its Laplace approximation;
+- :mod:`hybridslam.soft.record`: per-epoch weights before and after each stage as arrays.
 
 The algorithms, their constants and why the corrected moves exist: ``docs/algorithms.md``.
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Mapping, Sequence
 
 from ..errors import ConfigError
 from .ga import GAOptions, GAStage
+from .moves import MOVES, FaithfulMove, ImportanceMove, MetropolisMove, Move
 from .options import options_from_mapping
 from .pso import PSOOptions, PSOStage
-from .record import WeightRecorder, weights_record_arrays
+from .record import weights_record_arrays
+from .stage import Stage
 
 __all__ = [
+    "MOVES",
+    "FaithfulMove",
     "GAOptions",
     "GAStage",
+    "ImportanceMove",
+    "MetropolisMove",
+    "Move",
     "PSOOptions",
     "PSOStage",
     "STAGE_KINDS",
-    "WeightRecorder",
+    "Stage",
     "build_stage",
     "build_stages",
     "weights_record_arrays",
 ]
 
-STAGE_KINDS = {"ga": (GAOptions, GAStage), "pso": (PSOOptions, PSOStage)}
+STAGE_KINDS = {"ga": GAStage, "pso": PSOStage}
+
+
+def stage_class(kind, where: str = "stage") -> type:
+    """The stage class a ``kind`` names: a key of :data:`STAGE_KINDS` or ``module:Class``."""
+    if isinstance(kind, str) and ":" in kind:
+        module, _, name = kind.partition(":")
+        try:
+            cls = getattr(importlib.import_module(module), name)
+        except (ImportError, AttributeError) as err:
+            raise ConfigError(f"{where}.kind={kind!r}: cannot import it ({err})") from err
+        if not (isinstance(cls, type) and issubclass(cls, Stage) and cls.Options is not None):
+            raise ConfigError(f"{where}.kind={kind!r} is not a Stage class with Options")
+        return cls
+    if kind not in STAGE_KINDS:
+        raise ConfigError(f"{where}.kind={kind!r} is unknown; kinds are {', '.join(STAGE_KINDS)}"
+                          " (or module:Class)")
+    return STAGE_KINDS[kind]
 
 
 def build_stage(spec: Mapping, where: str = "stage"):
@@ -52,16 +83,14 @@ def build_stage(spec: Mapping, where: str = "stage"):
     if "kind" not in spec:
         raise ConfigError(f"{where}.kind is missing; kinds are {', '.join(STAGE_KINDS)}")
     kind = spec.pop("kind")
-    if kind not in STAGE_KINDS:
-        raise ConfigError(f"{where}.kind={kind!r} is unknown; kinds are {', '.join(STAGE_KINDS)}")
-    options_cls, stage_cls = STAGE_KINDS[kind]
-    spec.setdefault("label", kind)
-    return stage_cls(options_from_mapping(options_cls, spec, where))
+    stage_cls = stage_class(kind, where)
+    spec.setdefault("label", kind.rpartition(":")[2] if isinstance(kind, str) else kind)
+    return stage_cls(options_from_mapping(stage_cls.Options, spec, where))
 
 
 def build_stages(specs: Sequence, where: str = "stages") -> list:
     """Stage objects for a list of mappings, in order; labels made unique (``pso``, ``pso_2``)
-    so that every stage's records in ``filt.extras`` stay apart."""
+    so that every stage's records stay apart."""
     if isinstance(specs, (str, bytes, Mapping)) or not isinstance(specs, Sequence):
         raise ConfigError(f"{where} must be a list of stage mappings, got {specs!r}")
     stages, seen = [], {}

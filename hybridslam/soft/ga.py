@@ -15,7 +15,7 @@ After the importance weights (``weights`` placement), per epoch:
    blended along the shorter arc), Gaussian mutation with probability ``mutation_rate`` of
    ``mutation_scale`` times the motion-prior spread, and the child replaces the mover's gene
    only where fitter;
-4. the final genes are applied by :func:`hybridslam.soft.correction.apply_moves`.
+4. the final genes are the centres the stage's move applies (:mod:`hybridslam.soft.moves`).
 
 A child replaces the weak particle *in place*: the particle keeps its own map and path, and
 only its current pose moves (its observed landmarks are re-updated from the epoch's snapshot at
@@ -33,10 +33,11 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..angles import wrap_angle
+from ..checks import check_choice, check_int, check_number, set_fields
 from ..errors import ConfigError
-from .correction import CORRECTIONS, apply_moves, log_likelihood, log_prior, movable
-from .options import check_bool, check_choice, check_float, check_int
-from .record import WeightRecorder
+from .options import check_common
+from .stage import Stage
+from .target import log_likelihood, log_prior, movable
 
 FITNESS = ("likelihood", "posterior")
 
@@ -123,21 +124,19 @@ class GAOptions:
     record_weights: bool = False
 
     def __post_init__(self):
-        set_ = object.__setattr__
-        if not isinstance(self.label, str) or not self.label:
-            raise ConfigError(f"label={self.label!r} must be a non-empty string")
-        check_choice("placement", self.placement, ("weights",))
-        check_choice("correction", self.correction, CORRECTIONS)
-        corrected = self.correction != "none"
+        corrected = check_common(self, ("weights",)).corrected
         if self.fitness is None:
-            set_(self, "fitness", "posterior" if corrected else "likelihood")
-        check_choice("fitness", self.fitness, FITNESS)
+            set_fields(self, fitness="posterior" if corrected else "likelihood")
+        check_choice("", "fitness", self.fitness, FITNESS)
         if self.elite_share is None:
-            set_(self, "elite_share", 0.0 if corrected else 0.1)
-        set_(self, "generations", check_int("generations", self.generations, 1, 1000))
-        set_(self, "population_share",
-             check_float("population_share", self.population_share, 0.0, 1.0, lo_open=True))
-        set_(self, "elite_share", check_float("elite_share", self.elite_share, 0.0, 1.0))
+            set_fields(self, elite_share=0.0 if corrected else 0.1)
+        set_fields(
+            self,
+            generations=check_int("", "generations", self.generations, lo=1, hi=1000),
+            population_share=check_number("", "population_share", self.population_share,
+                                          lo=0.0, hi=1.0, lo_open=True),
+            elite_share=check_number("", "elite_share", self.elite_share, lo=0.0, hi=1.0),
+        )
         if corrected and self.elite_share > 0:
             raise ConfigError(
                 f"elite_share={self.elite_share!r} must be 0 with correction={self.correction}: "
@@ -148,55 +147,39 @@ class GAOptions:
                 f"population_share={self.population_share!r} plus elite_share="
                 f"{self.elite_share!r} exceeds 1"
             )
-        set_(self, "tournament_size", check_int("tournament_size", self.tournament_size, 1, 64))
+        set_fields(self, tournament_size=check_int("", "tournament_size", self.tournament_size,
+                                                   lo=1, hi=64))
         for name in ("crossover_rate", "mutation_rate", "blend_min", "blend_max"):
-            set_(self, name, check_float(name, getattr(self, name), 0.0, 1.0))
+            set_fields(self, **{name: check_number("", name, getattr(self, name), lo=0.0,
+                                                   hi=1.0)})
         if self.blend_min > self.blend_max:
             raise ConfigError(f"blend_min={self.blend_min!r} exceeds blend_max={self.blend_max!r}")
-        set_(self, "mutation_scale", check_float("mutation_scale", self.mutation_scale, 0.0, 100.0))
-        set_(self, "proposal_scale",
-             check_float("proposal_scale", self.proposal_scale, 0.0, 100.0, lo_open=True))
-        check_bool("record_weights", self.record_weights)
+        set_fields(self, mutation_scale=check_number("", "mutation_scale", self.mutation_scale,
+                                                     lo=0.0, hi=100.0))
 
 
-class GAStage:
-    """The GA as a filter stage: ``stage.attach(filt)``, then ``stage(filt, epoch)`` per epoch."""
+class GAStage(Stage):
+    """The GA as a stage: :meth:`centres` evolves the movers' genes (module docstring)."""
 
+    Options = GAOptions
     needs_prior = True  # mutation is scaled by the motion prior; corrections need its density
 
-    def __init__(self, options: GAOptions):
-        self.options = options
-
-    @property
-    def label(self) -> str:
-        return self.options.label
-
-    def attach(self, filt) -> None:
-        filt.weight_stages.append(self)
-
-    def __call__(self, filt, epoch) -> None:
-        o = self.options
-        rec = WeightRecorder(filt, o.label, o.record_weights)
-        self._run(filt, epoch)
-        rec.done()
-
-    def _fitness(self, filt, epoch, poses, idx):
-        f = epoch.log_weights_before[idx] + log_likelihood(poses, epoch, filt.observation_cov, idx)
+    def _fitness(self, ctx, poses, idx):
+        f = ctx.epoch.log_weights_before[idx] + log_likelihood(poses, ctx, idx)
         if self.options.fitness == "posterior":
-            f = f + log_prior(poses, epoch, idx)
+            f = f + log_prior(poses, ctx, idx)
         return f
 
-    def _run(self, filt, epoch):
+    def centres(self, ctx):
         o = self.options
-        p = filt.particles
-        rng = filt.rng
+        p, epoch, rng = ctx.particles, ctx.epoch, ctx.rng
         m = p.size
         can_move = movable(epoch)
         fit_now = p.log_weights.copy()
         if o.fitness == "posterior":
-            fit_now = fit_now + log_prior(p.poses, epoch)
+            fit_now = fit_now + log_prior(p.poses, ctx)
         n_move = min(int(round(o.population_share * m)), m - 1)
-        if o.correction == "none":
+        if not self.move.corrected:
             elites = elite_mask(fit_now, o.elite_share)
             movers = weakest_mask(fit_now, n_move, exclude=elites | ~can_move)
             genes = p.poses.copy()
@@ -208,24 +191,23 @@ class GAStage:
         idx = np.flatnonzero(movers)
         parents = np.flatnonzero(~movers)
         if idx.size == 0 or parents.size == 0:
-            return
+            return None
         chol = np.linalg.cholesky(epoch.prior_cov[idx] + 1e-12 * np.eye(3))
         g = genes[idx]
-        gf = self._fitness(filt, epoch, g, idx)
+        gf = self._fitness(ctx, g, idx)
         changed = np.zeros(idx.size, dtype=bool)
-        for _ in range(o.generations):
+        for _ in range(o.generations):  # generations, every mover at once
             partner = tournament(fit_now, parents, idx.size, o.tournament_size, rng)
             lam = rng.uniform(o.blend_min, o.blend_max, size=idx.size)
             cross = rng.random(idx.size) < o.crossover_rate
             child = np.where(cross[:, None], blend_crossover(g, p.poses[partner], lam), g)
             child = gaussian_mutation(child, chol, o.mutation_scale, o.mutation_rate, rng)
-            child_fit = self._fitness(filt, epoch, child, idx)
+            child_fit = self._fitness(ctx, child, idx)
             g, gf, better = replace_where_fitter(g, gf, child, child_fit)
             changed |= better
         centres = p.poses.copy()
         centres[idx] = g
         mask = np.zeros(m, dtype=bool)
         # faithful: only weak particles whose pose a fitter child replaced move
-        mask[idx[changed] if o.correction == "none" else idx] = True
-        apply_moves(filt, epoch, centres, mask, o.correction, o.placement, o.proposal_scale,
-                    o.label)
+        mask[idx if self.move.corrected else idx[changed]] = True
+        return centres, mask

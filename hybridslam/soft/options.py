@@ -1,7 +1,8 @@
 """Checked stage options: each stage's options are a frozen dataclass built from a mapping.
 
 :func:`options_from_mapping` rejects unknown keys (listing the known ones) and wraps every range
-error with ``where``, so a message reads ``variant.stages[0].generations=0 must be >= 1``.
+error with ``where``, so a message reads ``variant.stages[0].generations must be >= 1, got 0``.
+The checks themselves are :mod:`hybridslam.checks`'.
 """
 
 from __future__ import annotations
@@ -9,55 +10,35 @@ from __future__ import annotations
 import dataclasses
 from collections.abc import Mapping
 
+from ..checks import check_keys, check_number, set_fields
 from ..errors import ConfigError
-
-
-def check_int(name, value, lo=None, hi=None) -> int:
-    """An integer in ``[lo, hi]`` (bools and fractional numbers are refused)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or int(value) != value:
-        raise ConfigError(f"{name}={value!r} must be an integer")
-    value = int(value)
-    if (lo is not None and value < lo) or (hi is not None and value > hi):
-        raise ConfigError(f"{name}={value!r} must lie in [{lo}, {hi}]")
-    return value
-
-
-def check_float(name, value, lo=None, hi=None, lo_open=False, hi_open=False) -> float:
-    """A finite number in the interval given (open ends where said)."""
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise ConfigError(f"{name}={value!r} must be a number")
-    value = float(value)
-    bad = value != value or (lo is not None and (value < lo or (lo_open and value == lo)))
-    bad = bad or (hi is not None and (value > hi or (hi_open and value == hi)))
-    if bad:
-        left = "(" if lo_open else "["
-        right = ")" if hi_open else "]"
-        raise ConfigError(f"{name}={value!r} must lie in {left}{lo}, {hi}{right}")
-    return value
-
-
-def check_choice(name, value, choices) -> str:
-    if value not in choices:
-        raise ConfigError(f"{name}={value!r} is not one of {', '.join(choices)}")
-    return value
-
-
-def check_bool(name, value) -> bool:
-    if not isinstance(value, bool):
-        raise ConfigError(f"{name}={value!r} must be true or false")
-    return value
+from .moves import move_class
 
 
 def options_from_mapping(cls, spec: Mapping, where: str):
     """Build the options dataclass ``cls`` from ``spec`` (without its ``kind``)."""
-    known = [f.name for f in dataclasses.fields(cls)]
-    unknown = sorted(set(spec) - set(known))
-    if unknown:
-        raise ConfigError(
-            f"{where}: unknown option(s) {', '.join(unknown)}; "
-            f"options of this stage are {', '.join(known)}"
-        )
+    spec = check_keys(spec, [f.name for f in dataclasses.fields(cls)], where, "option")
     try:
-        return cls(**dict(spec))
+        return cls(**spec)
     except ConfigError as err:
         raise ConfigError(f"{where}.{err}") from err
+
+
+def check_common(options, placements) -> type:
+    """Check the options every stage has (``label``, ``placement``, ``correction``,
+    ``proposal_scale``, ``record_weights``); returns the move class of the correction."""
+    from ..checks import check_bool, check_choice
+
+    if not isinstance(options.label, str) or not options.label:
+        raise ConfigError(f"label={options.label!r} must be a non-empty string")
+    check_choice("", "placement", options.placement, placements)
+    move = move_class(options.correction)
+    if options.placement not in move.placements:
+        raise ConfigError(
+            f"correction={options.correction!r} cannot sit at placement={options.placement!r}"
+            f" (it may sit at {', '.join(move.placements)})"
+        )
+    set_fields(options, proposal_scale=check_number(
+        "", "proposal_scale", options.proposal_scale, lo=0.0, hi=100.0, lo_open=True))
+    check_bool("", "record_weights", options.record_weights)
+    return move

@@ -29,17 +29,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..angles import wrap_angle
+from ..checks import check_choice, check_int, check_number, set_fields
 from ..errors import ConfigError
-from .correction import (
-    CORRECTIONS,
-    apply_moves,
-    log_likelihood,
-    log_prior,
-    movable,
-)
-from .options import check_bool, check_choice, check_float, check_int
+from .options import check_common
 from .posegauss import pose_difference, sample_pose_gaussian
-from .record import WeightRecorder
+from .stage import Stage
+from .target import log_likelihood, log_prior, movable
 
 TOPOLOGIES = ("swarm", "particle")
 FITNESS = ("likelihood", "posterior")
@@ -127,92 +122,64 @@ class PSOOptions:
     record_weights: bool = False
 
     def __post_init__(self):
-        set_ = object.__setattr__
-        if not isinstance(self.label, str) or not self.label:
-            raise ConfigError(f"label={self.label!r} must be a non-empty string")
-        check_choice("placement", self.placement, ("proposal", "after_resampling"))
-        check_choice("topology", self.topology, TOPOLOGIES)
-        check_choice("correction", self.correction, CORRECTIONS)
-        corrected = self.correction != "none"
+        move = check_common(self, ("proposal", "after_resampling"))
+        check_choice("", "topology", self.topology, TOPOLOGIES)
         if self.fitness is None:
-            set_(self, "fitness", "posterior" if corrected else "likelihood")
-        check_choice("fitness", self.fitness, FITNESS)
+            set_fields(self, fitness="posterior" if move.corrected else "likelihood")
+        check_choice("", "fitness", self.fitness, FITNESS)
         if self.agents is None:
-            set_(self, "agents", 1 if self.topology == "swarm" else 6)
-        set_(self, "agents", check_int("agents", self.agents, 1, 1000))
-        set_(self, "iterations", check_int("iterations", self.iterations, 1, 1000))
-        set_(self, "inertia", check_float("inertia", self.inertia, 0.0, 2.0))
-        for name in ("c1", "c2"):
-            set_(self, name, check_float(name, getattr(self, name), 0.0, 10.0))
-        set_(self, "velocity_clamp",
-             check_float("velocity_clamp", self.velocity_clamp, 0.0, 100.0, lo_open=True))
-        set_(self, "proposal_scale",
-             check_float("proposal_scale", self.proposal_scale, 0.0, 100.0, lo_open=True))
-        check_bool("record_weights", self.record_weights)
-        if self.correction == "importance" and self.placement == "after_resampling":
+            set_fields(self, agents=1 if self.topology == "swarm" else 6)
+        set_fields(
+            self,
+            agents=check_int("", "agents", self.agents, lo=1, hi=1000),
+            iterations=check_int("", "iterations", self.iterations, lo=1, hi=1000),
+            inertia=check_number("", "inertia", self.inertia, lo=0.0, hi=2.0),
+            c1=check_number("", "c1", self.c1, lo=0.0, hi=10.0),
+            c2=check_number("", "c2", self.c2, lo=0.0, hi=10.0),
+            velocity_clamp=check_number("", "velocity_clamp", self.velocity_clamp, lo=0.0,
+                                        hi=100.0, lo_open=True),
+        )
+        if move.needs_independent_centres and self.topology == "swarm":
             raise ConfigError(
-                "correction='importance' cannot follow resampling (the resampled weights "
-                "already used the old poses); use placement=proposal or correction=metropolis"
-            )
-        if self.correction == "metropolis" and self.topology == "swarm":
-            raise ConfigError(
-                "correction='metropolis' needs topology=particle: a swarm's best depends on "
-                "the particle's own pose, so the independence Metropolis ratio would be wrong"
+                f"correction={self.correction!r} needs topology=particle: a swarm's best "
+                "depends on the particle's own pose, so the independence Metropolis ratio "
+                "would be wrong"
             )
 
 
-class PSOStage:
-    """The PSO as a filter stage: ``stage.attach(filt)``, then ``stage(filt, epoch)``."""
+class PSOStage(Stage):
+    """The PSO as a stage: :meth:`centres` are the agents' bests (module docstring)."""
 
+    Options = PSOOptions
     needs_prior = True  # the velocity clamp is scaled by the motion prior
 
-    def __init__(self, options: PSOOptions):
-        self.options = options
-
-    @property
-    def label(self) -> str:
-        return self.options.label
-
-    def attach(self, filt) -> None:
-        if self.options.placement == "proposal":
-            filt.proposal_stages.append(self)
-        else:
-            filt.resampled_stages.append(self)
-
-    def __call__(self, filt, epoch) -> None:
-        rec = WeightRecorder(filt, self.options.label, self.options.record_weights)
-        self._run(filt, epoch)
-        rec.done()
-
-    def _run(self, filt, epoch):
+    def centres(self, ctx):
         o = self.options
-        p = filt.particles
+        p, epoch = ctx.particles, ctx.epoch
         active = movable(epoch)
         if not active.any():
-            return
-        R = filt.observation_cov
+            return None
 
         def fitness(poses):
-            f = log_likelihood(poses, epoch, R)
+            f = log_likelihood(poses, ctx)
             if o.fitness == "posterior":
-                f = f + log_prior(poses, epoch)
+                f = f + log_prior(poses, ctx)
             return f
 
         if o.topology == "swarm":
             starts = p.poses[None]
             if o.agents > 1:
-                extra = sample_pose_gaussian(epoch.prior_mean, epoch.prior_cov, filt.rng,
+                extra = sample_pose_gaussian(epoch.prior_mean, epoch.prior_cov, ctx.rng,
                                              n=o.agents - 1)
                 starts = np.concatenate([starts, extra], axis=0)
         else:
-            starts = sample_pose_gaussian(epoch.prior_mean, epoch.prior_cov, filt.rng,
+            starts = sample_pose_gaussian(epoch.prior_mean, epoch.prior_cov, ctx.rng,
                                           n=o.agents)
         prior_std = np.sqrt(np.diagonal(epoch.prior_cov, axis1=-2, axis2=-1))
-        res = pso_optimise(starts, fitness, o.velocity_clamp * prior_std, filt.rng,
+        res = pso_optimise(starts, fitness, o.velocity_clamp * prior_std, ctx.rng,
                            o.iterations, o.inertia, o.c1, o.c2, o.topology, active)
         mask = active
-        if o.correction == "none":
+        if not self.move.corrected:
             # a pose moves only to a fitter one
             mask = active & (res.best_fitness > fitness(p.poses[None])[0])
-        apply_moves(filt, epoch, res.best, mask, o.correction, o.placement, o.proposal_scale,
-                    o.label)
+        return res.best, mask

@@ -1,10 +1,10 @@
-"""Per-epoch records of what a stage did to the weights (the GA's purpose is the weights).
+"""The per-epoch weight records of the stages as arrays (the GA's purpose is the weights).
 
-Recording is on when a stage has ``record_weights: true`` or the run sets
-``filt.extras["record_weights"] = True``. Each stage call then appends to
-``filt.extras["weights"]`` a dict ``{epoch, stage, before (M,), after (M,)}`` of log weights
-(shifted so that their maximum is 0). :func:`weights_record_arrays` turns the list into arrays
-for ``numpy.savez``.
+Recording is on for a stage with ``record_weights: true``, or for every stage when the
+filter config has ``record_weights``. The ``stage_weights`` collector
+(:class:`hybridslam.collect.StageWeights`) then keeps, per stage call, a dict
+``{epoch, stage, before (M,), after (M,)}`` of log weights (shifted so that their maximum is
+0); :func:`weights_record_arrays` turns them into arrays for ``numpy.savez``.
 """
 
 from __future__ import annotations
@@ -14,39 +14,13 @@ import numpy as np
 from ..resampling import effective_sample_size
 
 
-def _shifted(log_weights):
-    lw = np.array(log_weights, dtype=float)
-    return lw - np.max(lw)
+def weights_record_arrays(source) -> dict:
+    """npz-ready arrays of the stage weight records (R records of M particles).
 
-
-class WeightRecorder:
-    """Bracket one stage call: ``rec = WeightRecorder(filt, label, on)``, ... , ``rec.done()``."""
-
-    def __init__(self, filt, label: str, on: bool):
-        self.filt = filt
-        self.label = label
-        # the stage's own call count is the epoch index (every stage runs once per epoch)
-        key = f"{label}_epochs"
-        self.epoch = filt.extras.get(key, 0)
-        filt.extras[key] = self.epoch + 1
-        self.on = bool(on or filt.extras.get("record_weights", False))
-        self.before = _shifted(filt.particles.log_weights) if self.on else None
-
-    def done(self):
-        if not self.on:
-            return
-        self.filt.extras.setdefault("weights", []).append(
-            {
-                "epoch": self.epoch,
-                "stage": self.label,
-                "before": self.before,
-                "after": _shifted(self.filt.particles.log_weights),
-            }
-        )
-
-
-def weights_record_arrays(extras: dict) -> dict:
-    """npz-ready arrays of ``extras["weights"]`` (R records of M particles).
+    Parameters
+    ----------
+    source : a :class:`~hybridslam.result.RunResult` (its ``records["stage_weights"]``) or the
+        list of records itself
 
     Returns
     -------
@@ -55,7 +29,8 @@ def weights_record_arrays(extras: dict) -> dict:
     ``spread_before`` and ``spread_after`` (R,): the standard deviation of the log weights.
     Empty (R = 0) arrays when nothing was recorded.
     """
-    records = extras.get("weights", [])
+    records = getattr(source, "records", None)
+    records = list(source) if records is None else records.get("stage_weights", [])
     m = len(records[0]["before"]) if records else 0
     before = np.array([r["before"] for r in records], dtype=float).reshape(len(records), m)
     after = np.array([r["after"] for r in records], dtype=float).reshape(len(records), m)

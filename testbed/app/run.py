@@ -20,7 +20,6 @@ import sys
 import time
 from collections.abc import Iterable
 from pathlib import Path
-from types import SimpleNamespace
 
 import hydra
 import numpy as np
@@ -29,7 +28,9 @@ from hydra.core.hydra_config import HydraConfig
 from hybridslam.episode import Episode, load_episode, save_episode
 from hybridslam.errors import HybridSlamError
 from hybridslam.evaluation import evaluate
-from hybridslam.runner import OnlineRun, RunResult, resolve_noise
+from hybridslam.noise import resolve_estimator_noise
+from hybridslam.result import RunResult
+from hybridslam.runner import OnlineRun
 from hybridslam.variants import run_variant
 
 from . import outputs
@@ -154,7 +155,7 @@ def assumed_noise(s: Settings, episode: Episode | None = None):
     for kind in ("odometry", "observation"):
         if getattr(fc, f"{kind}_cov") is not None:
             sources[kind] = "variant"
-    scaled = resolve_noise(fc, SimpleNamespace(odometry_cov=odo, observation_cov=obs))
+    scaled = tuple(resolve_estimator_noise(fc, odo, obs))
     return (odo, obs), scaled, sources
 
 
@@ -319,7 +320,7 @@ def _write_weights(out: Path, result: RunResult, plots: bool) -> None:
     """``weights.npz`` (every epoch's log weights before and after each stage) and its plot."""
     from hybridslam.soft import weights_record_arrays
 
-    arrays = weights_record_arrays(result.extras)
+    arrays = weights_record_arrays(result)
     with outputs.atomic_writer(out / "weights.npz", "wb") as fh:
         np.savez_compressed(fh, **arrays)
     if plots:

@@ -1,0 +1,61 @@
+"""The one registry of estimators: :data:`ESTIMATORS` maps a variant's ``kind`` to its runner.
+
+Every runner is ``runner(episode, spec: Mapping, seed: int = 0) -> RunResult``; a variant
+mapping (``conf/variant/*.yaml``) selects one with ``kind: NAME`` (no kind is a particle
+filter). :func:`run_variant` dispatches, passing ``progress`` and ``collect`` to the particle
+filter (the baselines run in one go and collect nothing).
+
+=====================  ===============================================================
+kind                   runner
+=====================  ===============================================================
+``particle_filter``    :func:`run_particle_filter` (FastSLAM 1.0/2.0, GA/PSO stages)
+``dead_reckoning``     :func:`hybridslam.baselines.run_dead_reckoning`
+``ekf_slam``           :func:`hybridslam.baselines.run_ekf_slam`
+``smoothing``          :func:`hybridslam.baselines.run_smoothing` (needs ``gtsam``)
+=====================  ===============================================================
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+from .baselines import run_dead_reckoning, run_ekf_slam, run_smoothing
+from .config import FilterConfig
+from .errors import ConfigError
+from .runner import run_filter
+
+PARTICLE_FILTER = "particle_filter"
+
+
+def run_particle_filter(episode, spec: Mapping, seed: int = 0, where: str = "variant",
+                        progress=None, collect=()):
+    """A particle-filter variant: :meth:`FilterConfig.from_mapping`, then
+    :func:`~hybridslam.runner.run_filter`."""
+    return run_filter(episode, FilterConfig.from_mapping(spec, where), seed, progress, collect)
+
+
+ESTIMATORS = {
+    PARTICLE_FILTER: run_particle_filter,
+    "dead_reckoning": run_dead_reckoning,
+    "ekf_slam": run_ekf_slam,
+    "smoothing": run_smoothing,
+}
+
+
+def run_variant(episode, spec: Mapping, seed: int = 0, where: str = "variant", progress=None,
+                collect=()):
+    """Run the variant a mapping describes over ``episode`` (see :data:`ESTIMATORS`).
+
+    ``progress(steps_done, total)`` reports a particle filter's progress; ``collect`` adds
+    collectors to it (:mod:`hybridslam.collect`).
+    """
+    spec = dict(spec)
+    kind = spec.get("kind") or PARTICLE_FILTER
+    if kind not in ESTIMATORS:
+        raise ConfigError(f"{where}.kind={kind!r} is not one of {', '.join(ESTIMATORS)}")
+    if kind == PARTICLE_FILTER:
+        return run_particle_filter(episode, spec, seed, where, progress, collect)
+    if collect:
+        raise ConfigError(f"{where}: collectors (collect=) apply to particle filters only, "
+                          f"not kind={kind!r}")
+    return ESTIMATORS[kind](episode, spec, seed)

@@ -1,0 +1,153 @@
+"""The pose proposals of FastSLAM: one object, chosen once from ``FilterConfig.proposal``.
+
+``fastslam1`` -> :class:`MotionProposal` (FastSLAM 1.0)
+    x_t ~ p(x_t | x_t-1, u_t), sampled every control step in :meth:`predict`; nothing happens
+    at an epoch. With ``track_prior`` (a stage asks) the motion prior ``N(prior_mean, P)`` of
+    the epoch is carried along the noiseless path
+    (:func:`~hybridslam.models.motion.block_pose_cov`).
+
+``fastslam2`` -> :class:`RefinedProposal` (Montemerlo et al., IJCAI 2003; Probabilistic
+Robotics table 13.3)
+    between epochs the pose is carried as a Gaussian ``N(x_bar, P)``, propagated with the
+    linearised motion model; at an epoch (:meth:`RefinedProposal.refine`) the Gaussian is
+    refined by each observed known landmark in turn (an EKF update of the pose with innovation
+    covariance ``H_m S H_m^T + R``), the pose is sampled from the refined proposal ``q``, and::
+
+        w *= p(x_t | x_t-1, u_t) / q(x_t)        (the likelihood enters through the commit)
+
+    as in Bailey and Nieto's toolbox (``sample_proposal``).
+
+A proposal has ``predict(particles, prior_mean, odometry, dt, rng) -> (path, prior_mean,
+path_covs)``, ``refine(ctx)``, ``tracks_prior`` and ``carried_pose_covs(particles)`` (the pose
+covariances the estimate and the association add, None for FastSLAM 1.0).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ..angles import wrap_angle
+from ..gaussian import inv2, log_gaussian, sandwich
+from ..models.motion import block_pose_cov, motion_jacobians, propagate, propagate_block
+from ..models.observation import innovation, observation_jacobians, predict_observation
+
+# a floor on pose covariances so that a Cholesky factor exists after zero-length steps
+_POSE_JITTER = 1e-12 * np.eye(3)
+
+
+class MotionProposal:
+    """FastSLAM 1.0: the motion model is the proposal (see the module docstring)."""
+
+    def __init__(self, odometry_cov, track_prior: bool = False):
+        self.odometry_cov = np.asarray(odometry_cov, dtype=float)
+        self._chol = np.linalg.cholesky(self.odometry_cov)
+        self.tracks_prior = bool(track_prior)
+
+    def predict(self, p, prior_mean, odometry, dt, rng):
+        """Sample ``B`` steps (B, 2), (B,) for every particle; (B, M, 3) path."""
+        path = propagate(p.poses, odometry, dt, self.odometry_cov, rng, self._chol)
+        if self.tracks_prior:
+            prior_path = propagate_block(prior_mean, odometry, dt)
+            p.pose_covs = block_pose_cov(
+                prior_mean, prior_path, odometry, dt, self.odometry_cov, p.pose_covs
+            )
+            prior_mean = prior_path[-1].copy()
+        p.poses = path[-1].copy()
+        return path, prior_mean, None
+
+    def refine(self, ctx) -> None:
+        """Nothing at an epoch: the pose was sampled by :meth:`predict`."""
+
+    def carried_pose_covs(self, p):
+        return None
+
+
+class RefinedProposal:
+    """FastSLAM 2.0: the proposal refined by the observed landmarks (module docstring)."""
+
+    tracks_prior = True
+
+    def __init__(self, odometry_cov):
+        self.odometry_cov = np.asarray(odometry_cov, dtype=float)
+
+    def predict(self, p, prior_mean, odometry, dt, rng):
+        """Propagate the Gaussians' means and covariances through ``B`` steps; returns the
+        (B, M, 3) mean path, the prior mean and the (B, M, 3, 3) covariances per step."""
+        path = propagate_block(p.poses, odometry, dt)
+        covs = self._grow_pose_covs(p, p.poses, path, odometry, dt)
+        p.poses = path[-1].copy()
+        return path, p.poses, covs
+
+    def _grow_pose_covs(self, p, start, path, odometry, dt):
+        # P_k = G P_k-1 G^T + V odometry_cov V^T, linearised along the mean path (a loop over
+        # the block's steps; every particle at once)
+        P = p.pose_covs
+        before = np.concatenate([start[None], path[:-1]], axis=0)
+        stack = np.empty((odometry.shape[0],) + P.shape)
+        for b in range(odometry.shape[0]):
+            G, V = motion_jacobians(before[b], odometry[b, 0], odometry[b, 1], dt[b])
+            P = sandwich(G, P) + sandwich(V, self.odometry_cov)
+            stack[b] = P
+        p.pose_covs = P
+        return stack
+
+    def carried_pose_covs(self, p):
+        return p.pose_covs
+
+    def refine(self, ctx) -> None:
+        """Sample every particle's pose from its refined Gaussian and add
+        ``log p(x) - log q(x)`` (M,) to its log weight."""
+        p = ctx.particles
+        p.log_weights = p.log_weights + self._sample(ctx)
+
+    def _sample(self, ctx) -> np.ndarray:
+        p, epoch = ctx.particles, ctx.epoch
+        mean = p.poses.copy()
+        P = p.pose_covs.copy()
+        R = ctx.observation_cov
+        for j in range(epoch.z.shape[0]):  # observations in turn, every particle at once
+            k = epoch.known[:, j]
+            if not k.any():
+                continue
+            mu, S = epoch.mu[:, j], epoch.S[:, j]
+            z_pred = predict_observation(mean, mu)
+            Hx, Hm = observation_jacobians(mean, mu)
+            # pose EKF update with the landmark's uncertainty folded into the noise
+            noise = sandwich(Hm, S) + R
+            S_z = sandwich(Hx, P) + noise
+            K = P @ np.swapaxes(Hx, -1, -2) @ inv2(S_z)  # (M, 3, 2)
+            nu = innovation(epoch.z[j], z_pred)
+            new_mean = mean + (K @ nu[:, :, None])[..., 0]
+            new_mean[:, 2] = wrap_angle(new_mean[:, 2])
+            I_KH = np.eye(3) - K @ Hx
+            new_P = sandwich(I_KH, P) + sandwich(K, noise)
+            mean = np.where(k[:, None], new_mean, mean)
+            P = np.where(k[:, None, None], new_P, P)
+        chol = np.linalg.cholesky(P + _POSE_JITTER)
+        x = mean + (chol @ ctx.rng.standard_normal((p.size, 3, 1)))[..., 0]
+        x[:, 2] = wrap_angle(x[:, 2])
+        d_prior = x - epoch.prior_mean
+        d_prior[:, 2] = wrap_angle(d_prior[:, 2])
+        d_prop = x - mean
+        d_prop[:, 2] = wrap_angle(d_prop[:, 2])
+        log_prior = log_gaussian(d_prior, 0.0, epoch.prior_cov + _POSE_JITTER)
+        log_prop = log_gaussian(d_prop, 0.0, P + _POSE_JITTER)
+        p.poses = x
+        return log_prior - log_prop
+
+
+def _motion(odometry_cov, track_prior):
+    return MotionProposal(odometry_cov, track_prior)
+
+
+def _refined(odometry_cov, track_prior):
+    return RefinedProposal(odometry_cov)
+
+
+# ``FilterConfig.proposal`` -> a factory ``(odometry_cov, track_prior) -> proposal``
+PROPOSALS = {"fastslam1": _motion, "fastslam2": _refined}
+
+
+def make_proposal(name: str, odometry_cov, track_prior: bool = False):
+    """The proposal object a config names (checked by :class:`~hybridslam.config.FilterConfig`)."""
+    return PROPOSALS[name](odometry_cov, track_prior)
