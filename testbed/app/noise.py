@@ -16,12 +16,11 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from dataclasses import dataclass
-from types import SimpleNamespace
 
 import numpy as np
 
 from hybridslam.checks import check_number, set_fields
-from hybridslam.runner import resolve_noise
+from hybridslam.noise import resolve_estimator_noise
 
 from ..sim.odometry import NoiseConfig
 
@@ -126,8 +125,9 @@ def assumed_noise(s, episode=None):
     fc = s.filter_config
     if fc is None:
         return (odo, obs), (odo, obs), sources
-    for kind in ("odometry", "observation"):
-        if getattr(fc, f"{kind}_cov") is not None:
-            sources[kind] = "variant"
-    scaled = resolve_noise(fc, SimpleNamespace(odometry_cov=odo, observation_cov=obs))
-    return (odo, obs), scaled, sources
+    assumed = resolve_estimator_noise(fc, odo, obs)
+    if assumed.odometry_source == "variant":
+        sources["odometry"] = "variant"
+    if assumed.observation_source == "variant":
+        sources["observation"] = "variant"
+    return (odo, obs), tuple(assumed), sources

@@ -62,7 +62,7 @@ def _save(fig, path, dpi):
 
 
 def plot_map(path, result, episode, waypoints=None, title: str = "", dpi: int = 120):
-    """Write ``map.png`` for a :class:`~hybridslam.runner.RunResult` over its episode."""
+    """Write ``map.png`` for a :class:`~hybridslam.result.RunResult` over its episode."""
     plt = _pyplot()
     fig, ax = plt.subplots(figsize=(8, 7))
     try:

@@ -27,7 +27,7 @@ from hydra.core.hydra_config import HydraConfig
 from hybridslam.episode import Episode, save_episode
 from hybridslam.errors import HybridSlamError
 from hybridslam.evaluation import evaluate
-from hybridslam.runner import RunResult
+from hybridslam.result import RunResult
 from hybridslam.variants import run_variant
 
 from . import outputs
@@ -152,7 +152,7 @@ def _write_weights(out: Path, result: RunResult, plots: bool) -> None:
     """``weights.npz`` (every epoch's log weights before and after each stage) and its plot."""
     from hybridslam.soft import weights_record_arrays
 
-    arrays = weights_record_arrays(result.extras)
+    arrays = weights_record_arrays(result)
     with outputs.atomic_writer(out / "weights.npz", "wb") as fh:
         np.savez_compressed(fh, **arrays)
     if plots:

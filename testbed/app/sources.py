@@ -10,7 +10,7 @@ mode           chosen by                                    the episode
 =============  ===========================================  ===================================
 
 Every source is a function ``Settings -> Sourced``: the episode, the closed loop's
-:class:`~hybridslam.runner.RunResult` (None: the app runs the variant over the episode), the
+:class:`~hybridslam.result.RunResult` (None: the app runs the variant over the episode), the
 metrics the source adds, the world's name and ``steer_by``. A new source is one function and
 one row of :data:`SOURCES`.
 

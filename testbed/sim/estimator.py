@@ -81,7 +81,7 @@ class ClosedLoopEstimator:
         return self.online.pose_estimate()
 
     def finish(self, total_wall_s: float, obs_true_id=None):
-        """The run's :class:`~hybridslam.runner.RunResult`; ``obs_true_id`` (J,) of every
+        """The run's :class:`~hybridslam.result.RunResult`; ``obs_true_id`` (J,) of every
         observation passed to ``update`` lets an unknown-association filter score its
         association."""
         if self.online is None:
