@@ -141,3 +141,42 @@ def test_the_testbed_validates_with_hybridslam_checks_only():
         defs = [n.name for n in ast.walk(tree) if isinstance(n, ast.FunctionDef)
                 and n.name.startswith(("check_", "_check", "_choice"))]
         assert not defs, f"{path} defines its own validators {defs}"
+
+
+# --- the variant group ----------------------------------------------------------------------
+def _stage_defaults(kind):
+    from hybridslam.soft import STAGE_KINDS
+
+    return {f.name: _default(f) for f in dataclasses.fields(STAGE_KINDS[kind].Options)}
+
+
+@pytest.mark.parametrize("path", sorted((CONF / "variant").glob("*.yaml")), ids=lambda p: p.name)
+def test_variant_files_state_only_what_differs_from_their_schema(path):
+    data = yaml.safe_load(path.read_text())
+    (schema_name,) = [d for d in data.pop("defaults") if d != "_self_"]
+    kind = schema_name.removesuffix("_schema")
+    assert data.get("kind", "particle_filter") == kind, f"{path}: kind and schema disagree"
+    schema = config.VARIANT_SCHEMAS[kind]
+    fields = {f.name: _default(f) for f in dataclasses.fields(schema)}
+    assert set(data) <= set(fields), f"{path}: keys outside {schema.__name__}"
+    restated = {k: v for k, v in data.items() if k not in ("kind", "name") and v == fields[k]}
+    assert not restated, f"{path} restates the default(s) {restated}"
+    for stage in data.get("stages", []):
+        d = _stage_defaults(stage["kind"])
+        again = {k: v for k, v in stage.items() if k != "kind" and d.get(k) == v}
+        assert not again, f"{path}: stage {stage['kind']} restates {again}"
+
+
+def test_variant_schemas_are_filter_config_fields_and_baseline_options():
+    from hybridslam.baselines.common import ASSOCIATION_KEYS, COMMON_KEYS
+    from hybridslam.baselines.smoothing import SmoothingOptions
+    from hybridslam.config import FilterConfig
+
+    pf = {f.name: _default(f) for f in dataclasses.fields(config.VARIANT_SCHEMAS["particle_filter"])}
+    filt = {f.name: _default(f) for f in dataclasses.fields(FilterConfig)}
+    assert {k: v for k, v in pf.items() if k not in ("kind", "description")} == filt
+    smooth = {f.name for f in dataclasses.fields(config.VARIANT_SCHEMAS["smoothing"])}
+    assert smooth - {"kind", "description"} == (COMMON_KEYS & set(filt)) | {
+        f.name for f in dataclasses.fields(SmoothingOptions)}
+    ekf = {f.name for f in dataclasses.fields(config.VARIANT_SCHEMAS["ekf_slam"])}
+    assert ekf - {"kind", "description"} == (COMMON_KEYS | ASSOCIATION_KEYS) & set(filt)

@@ -1,13 +1,10 @@
 # FastSLAM 2.0 (Montemerlo et al. 2003): the proposal is refined by the observed landmarks, so
 # far fewer particles are needed than for 1.0.
+# Defaults: testbed.app.config.VARIANT_SCHEMAS (FilterConfig, the stages' Options); only
+# what differs is written here.
+defaults:
+  - particle_filter_schema
+  - _self_
+
 name: fastslam2
 proposal: fastslam2
-particles: 100
-resampler: systematic
-resample_policy: ess
-resample_threshold: 0.75
-map_estimate: weighted
-association: known
-odometry_cov_scale: 1.0
-observation_cov_scale: 1.0
-stages: []

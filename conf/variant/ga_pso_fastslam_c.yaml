@@ -4,39 +4,20 @@
 # after resampling (the only exact correction there). Chosen on tuning seeds 0-29 of the webmap
 # (docs/results.md): GA importance vs metropolis and proposal_scale 1.0 vs 1.5 gave robot RMSEs
 # within noise of each other; importance with scale 1.0 had the lowest median NEES.
+# Defaults: testbed.app.config.VARIANT_SCHEMAS (FilterConfig, the stages' Options); only
+# what differs is written here.
+defaults:
+  - particle_filter_schema
+  - _self_
+
 name: ga_pso_fastslam_c
-proposal: fastslam1
-particles: 100
-resampler: systematic
-resample_policy: ess
-resample_threshold: 0.75
-map_estimate: weighted
-association: known
-odometry_cov_scale: 1.0
-observation_cov_scale: 1.0
 stages:
-  - kind: ga
-    generations: 2
-    population_share: 0.5
-    elite_share: 0.0
-    tournament_size: 2
-    crossover_rate: 0.9
-    blend_min: 0.0
-    blend_max: 1.0
-    mutation_rate: 0.5
-    mutation_scale: 0.5
-    correction: importance
-    fitness: posterior
-    proposal_scale: 1.0
-  - kind: pso
-    placement: after_resampling
-    topology: particle
-    agents: 4
-    iterations: 3
-    inertia: 0.7298
-    c1: 1.49618
-    c2: 1.49618
-    velocity_clamp: 1.0
-    correction: metropolis
-    fitness: posterior
-    proposal_scale: 1.0
+- kind: ga
+  generations: 2
+  correction: importance
+- kind: pso
+  placement: after_resampling
+  topology: particle
+  agents: 4
+  iterations: 3
+  correction: metropolis

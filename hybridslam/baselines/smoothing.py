@@ -35,10 +35,12 @@ undefined), as does a failure of the marginals (``extras['covariances']`` says w
 from __future__ import annotations
 
 import time
+from dataclasses import dataclass, fields
 
 import numpy as np
 
 from ..angles import wrap_angle
+from ..checks import check_choice, check_int
 from ..errors import ConfigError
 from ..models.observation import inverse_observation
 from .common import COMMON_KEYS, assumed_noise, baseline_result, check_spec, scan_bounds
@@ -91,6 +93,31 @@ def compose_pose(a, rel):
     return out
 
 
+@dataclass(frozen=True)
+class SmoothingOptions:
+    """The smoothing baseline's own keys of a variant mapping.
+
+    solver : ``incremental`` (ISAM2 over the keyframes in time order, then Levenberg-Marquardt
+        from its estimate) or ``batch`` (Levenberg-Marquardt from dead reckoning)
+    max_iterations : of Levenberg-Marquardt
+    covariances : ``marginals`` (gtsam Marginals) or ``none`` (NaN, NEES undefined)
+    """
+
+    solver: str = "incremental"
+    max_iterations: int = 100
+    covariances: str = "marginals"
+
+    def __post_init__(self):
+        where = "variant"
+        check_choice(where, "solver", self.solver, ("incremental", "batch"))
+        check_choice(where, "covariances", self.covariances, ("marginals", "none"))
+        object.__setattr__(self, "max_iterations",
+                           check_int(where, "max_iterations", self.max_iterations, lo=1))
+
+
+SMOOTHING_KEYS = frozenset(f.name for f in fields(SmoothingOptions))
+
+
 def run_smoothing(episode, spec, seed: int = 0):
     """``kind: smoothing`` -> :class:`~hybridslam.result.RunResult` (see the module doc).
 
@@ -100,16 +127,9 @@ def run_smoothing(episode, spec, seed: int = 0):
     """
     t_start = time.perf_counter()
     where = "variant"
-    spec = check_spec(spec, COMMON_KEYS | {"max_iterations", "covariances", "solver"}, where)
-    solver = spec.get("solver", "incremental")
-    if solver not in ("incremental", "batch"):
-        raise ConfigError(f"{where}.solver={solver!r} is not one of incremental, batch")
-    cov_mode = spec.get("covariances", "marginals")
-    if cov_mode not in ("marginals", "none"):
-        raise ConfigError(f"{where}.covariances={cov_mode!r} is not one of marginals, none")
-    max_iter = spec.get("max_iterations", 100)
-    if isinstance(max_iter, bool) or int(max_iter) != max_iter or max_iter < 1:
-        raise ConfigError(f"{where}.max_iterations must be a positive integer, got {max_iter!r}")
+    spec = check_spec(spec, COMMON_KEYS | SMOOTHING_KEYS, where)
+    options = SmoothingOptions(**{k: spec[k] for k in SMOOTHING_KEYS if k in spec})
+    solver, cov_mode, max_iter = options.solver, options.covariances, options.max_iterations
     gtsam = import_gtsam()
     if np.any(episode.obs_id < 0):
         raise ConfigError(f"{where}: smoothing needs known association, but the episode has "

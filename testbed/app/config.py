@@ -45,7 +45,10 @@ from typing import Any
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
 
+from hybridslam.baselines.common import ASSOCIATION_KEYS, COMMON_KEYS
+from hybridslam.baselines.smoothing import SmoothingOptions
 from hybridslam.checks import check_int, from_mapping
+from hybridslam.config import FIELDS as FILTER_FIELDS
 from hybridslam.config import FilterConfig
 from hybridslam.datasets import DATASETS
 from hybridslam.errors import ConfigError
@@ -108,6 +111,37 @@ DATASET_SCHEMAS = {
 }
 
 
+def _variant_field(f: dataclasses.Field):
+    # FilterConfig's array and container fields are loose nodes here; it checks them itself
+    default = (field(default_factory=f.default_factory) if f.default is dataclasses.MISSING
+               else field(default=f.default))
+    return f.name, Any, default
+
+
+_VARIANT_BOOKKEEPING = (("kind", str | None, field(default=None)),
+                        ("description", str | None, field(default=None)))
+
+
+def variant_schema(name: str, keys, *option_classes):
+    """A Hydra schema of the variant group: the fields of :class:`FilterConfig` named in
+    ``keys`` (all, for a particle filter), with its defaults, plus ``kind``/``description`` and
+    the fields of a baseline's own ``option_classes``. A variant file then states only what
+    differs from those defaults."""
+    specs = [_variant_field(f) for f in fields(FilterConfig) if f.name in keys]
+    for cls in option_classes:
+        specs += [_variant_field(f) for f in fields(cls)]
+    return make_dataclass(name, [*_VARIANT_BOOKKEEPING, *specs])
+
+
+# one schema per estimator kind, stored as variant/KIND_schema
+VARIANT_SCHEMAS = {
+    "particle_filter": variant_schema("ParticleFilterSchema", FILTER_FIELDS),
+    "dead_reckoning": variant_schema("DeadReckoningSchema", COMMON_KEYS | ASSOCIATION_KEYS),
+    "ekf_slam": variant_schema("EkfSlamSchema", COMMON_KEYS | ASSOCIATION_KEYS),
+    "smoothing": variant_schema("SmoothingSchema", COMMON_KEYS, SmoothingOptions),
+}
+
+
 @dataclass
 class RecordSchema:
     """What a run records beyond its metrics: ``weights`` saves every epoch's log weights
@@ -135,7 +169,7 @@ class AppConfig:
     noise: NoiseSchema = field(default_factory=NoiseSchema)
     sim: SimSchema = field(default_factory=SimSchema)
     controller: ControllerSchema = field(default_factory=ControllerSchema)
-    variant: dict[str, Any] = MISSING
+    variant: Any = MISSING  # one of VARIANT_SCHEMAS, by the variant file's defaults list
     dataset: dict[str, Any] = field(default_factory=lambda: {"name": "none"})
     seed: int = 0
     episode: str | None = None
@@ -264,6 +298,8 @@ def register_schemas() -> None:
     cs.store(name="app_schema", node=AppConfig)
     for name, schema in DATASET_SCHEMAS.items():
         cs.store(group="dataset", name=f"{name}_schema", node=schema)
+    for kind, schema in VARIANT_SCHEMAS.items():
+        cs.store(group="variant", name=f"{kind}_schema", node=schema)
 
 
 register_schemas()

@@ -33,6 +33,11 @@ def _groups():
     for name, schema in config.DATASET_SCHEMAS.items():
         cls = config.DATASETS[name]
         yield f"dataset={name}", schema, f"hybridslam.datasets.{cls.__name__}"
+    sources = {"particle_filter": "hybridslam.config.FilterConfig",
+               "smoothing": "FilterConfig + hybridslam.baselines.smoothing.SmoothingOptions"}
+    for kind, schema in config.VARIANT_SCHEMAS.items():
+        yield (f"variant ({kind}_schema)", schema,
+               sources.get(kind, "hybridslam.config.FilterConfig (the keys the baseline reads)"))
 
 
 def _value(f) -> str:
