@@ -172,7 +172,8 @@ def test_variant_schemas_are_filter_config_fields_and_baseline_options():
     from hybridslam.baselines.smoothing import SmoothingOptions
     from hybridslam.config import FilterConfig
 
-    pf = {f.name: _default(f) for f in dataclasses.fields(config.VARIANT_SCHEMAS["particle_filter"])}
+    pf_schema = config.VARIANT_SCHEMAS["particle_filter"]
+    pf = {f.name: _default(f) for f in dataclasses.fields(pf_schema)}
     filt = {f.name: _default(f) for f in dataclasses.fields(FilterConfig)}
     assert {k: v for k, v in pf.items() if k not in ("kind", "description")} == filt
     smooth = {f.name for f in dataclasses.fields(config.VARIANT_SCHEMAS["smoothing"])}
