@@ -44,7 +44,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from scipy.stats import chi2
 
-from .checks import check_keys
+from .checks import check_bool, check_int, check_keys, check_number, set_fields
 from .errors import ConfigError
 from .gaussian import det2, log_gaussian_2d, mahalanobis2_2d, sandwich
 from .models.observation import innovation, observation_jacobians, predict_observation
@@ -86,25 +86,21 @@ class AssociationOptions:
     sensor_fov: float | None = None
 
     def __post_init__(self):
-        gp, npb = float(self.gate_probability), float(self.new_landmark_probability)
-        if not 0.0 < gp < 1.0:
-            raise ConfigError(f"association_options.gate_probability must lie in (0, 1), got {gp}")
-        if not gp <= npb < 1.0:
-            raise ConfigError(
-                "association_options.new_landmark_probability must lie in "
-                f"[gate_probability={gp}, 1), got {npb}"
-            )
-        for name in ("confirm_hits", "max_misses"):
-            value = getattr(self, name)
-            if isinstance(value, bool) or int(value) != value or value < 1:
-                raise ConfigError(
-                    f"association_options.{name} must be an integer >= 1, got {value!r}"
-                )
-        for name, unit in (("sensor_range", "m"), ("sensor_fov", "rad")):
-            value = getattr(self, name)
-            if value is not None and not (np.isfinite(value) and value > 0):
-                raise ConfigError(f"association_options.{name} must be > 0 [{unit}] or None, "
-                                  f"got {value!r}")
+        o = "association_options"
+        gp = check_number(o, "gate_probability", self.gate_probability, lo=0.0, hi=1.0,
+                          lo_open=True, hi_open=True)
+        npb = check_number(o, "new_landmark_probability", self.new_landmark_probability,
+                           lo=gp, hi=1.0, hi_open=True)
+        set_fields(
+            self, gate_probability=gp, new_landmark_probability=npb,
+            confirm_hits=check_int(o, "confirm_hits", self.confirm_hits, lo=1),
+            max_misses=check_int(o, "max_misses", self.max_misses, lo=1),
+            prune=check_bool(o, "prune", self.prune),
+            sensor_range=None if self.sensor_range is None else check_number(
+                o, "sensor_range", self.sensor_range, lo=0.0, lo_open=True, unit="m"),
+            sensor_fov=None if self.sensor_fov is None else check_number(
+                o, "sensor_fov", self.sensor_fov, lo=0.0, lo_open=True, unit="rad"),
+        )
 
     @property
     def gate_d2(self) -> float:
