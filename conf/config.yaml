@@ -20,12 +20,21 @@ seed: 0
 episode: null
 # Progress bar on stderr: null = only when stderr is a terminal.
 progress: null
-# Write map.png and errors.png.
-plots: true
+# Figures. plots=false: none; plots.animation=true: also animation.gif (.mp4 with ffmpeg), see
+# docs/app.md. +experiment=showcase turns the animation and the Rerun recording on.
+plots:
+  figures: true       # map.png and errors.png
+  animation: false    # animation of the particle cloud, the map and the errors over time
+  fps: 10.0           # [1/s] frames per second of the animation
+  duration_s: 20.0    # [s] longest playing time; the epochs are subsampled to fps * duration_s
+  dpi: 80             # pixels per inch of the 7.5 x 9 in frame
+  format: auto        # auto (mp4 if ffmpeg is found, else gif) | gif | mp4
 # record.weights=true: save every epoch's log weights before and after each GA/PSO stage
-# (weights.npz) and plot how the stages changed them (weights.png).
+# (weights.npz) and plot how the stages changed them (weights.png). record.rerun=true: write a
+# Rerun recording run.rrd (pip install ".[viz]"; open it with `rerun run.rrd`).
 record:
   weights: false
+  rerun: false
 
 # Waypoint follower (testbed/controller.py).
 controller:

@@ -37,6 +37,7 @@ Files are compressed ``.npz`` archives written and read without pickle.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import zipfile
@@ -46,7 +47,7 @@ import numpy as np
 
 from .errors import EpisodeError
 
-__all__ = ["Episode", "load_episode", "save_episode"]
+__all__ = ["Episode", "episode_sha256", "load_episode", "save_episode"]
 
 _REQUIRED = {
     "control_t": ((None,), np.floating),
@@ -277,3 +278,21 @@ def load_episode(path: str | os.PathLike) -> Episode:
         return Episode(**kw, meta=meta)
     except EpisodeError as err:
         raise EpisodeError(f"episode file '{path}': {err}") from err
+
+
+def episode_sha256(ep: Episode) -> str:
+    """A SHA-256 hex digest of the episode's arrays, the same however the file was written.
+
+    The digest covers every set array field (:meth:`Episode.arrays`) in name order: its name,
+    its dtype in little-endian form, its shape and its C-ordered bytes (arrays are float64 or
+    int64 after :class:`Episode` normalised them). ``meta`` (free-form provenance) is left out,
+    so two recordings of the same data agree even if their provenance notes differ; the zip
+    compression of an ``.npz`` never enters.
+    """
+    h = hashlib.sha256()
+    for name, value in sorted(ep.arrays().items()):
+        arr = np.ascontiguousarray(value)
+        arr = arr.astype(arr.dtype.newbyteorder("<"), copy=False)
+        h.update(f"{name}|{arr.dtype.str}|{arr.shape}|".encode())
+        h.update(arr.tobytes())
+    return h.hexdigest()

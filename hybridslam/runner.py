@@ -119,10 +119,14 @@ class OnlineRun:
     """Drive a filter step by step and record its estimates (see the module docstring).
 
     ``step`` takes one control step and the observations taken after it.
+
+    ``collect`` : collectors (e.g. :class:`hybridslam.snapshots.SnapshotCollector`), each
+    started with the filter (``start(filt)``, if it has one) and called after every observation
+    epoch (``on_epoch(filt, step, z, ids, report)``); their time is not filter time.
     """
 
     def __init__(self, config: FilterConfig, initial_pose, odometry_cov, observation_cov,
-                 seed: int, n_steps_hint: int = 0):
+                 seed: int, n_steps_hint: int = 0, collect=()):
         self.config = config
         self.seed = int(seed)
         self.filter = make_filter(
@@ -134,6 +138,10 @@ class OnlineRun:
         self._scan_rows: list[np.ndarray] = []
         self._n_obs = 0
         self.filter_wall_s = 0.0
+        self.collect = list(collect)
+        for c in self.collect:
+            if hasattr(c, "start"):
+                c.start(self.filter)
 
     def _record_block(self, path):
         f = self.filter
@@ -172,6 +180,7 @@ class OnlineRun:
             epochs = [(step, np.arange(len(ids)))]
             self._scan_rows.append(self._n_obs + np.arange(len(ids)))
         self._n_obs += len(ids)
+        collect_s = 0.0
         for _, rows in epochs:
             if self.config.association == "known":
                 rep = f.update(z[rows], ids[rows])
@@ -181,8 +190,13 @@ class OnlineRun:
             self._neff.append(rep.neff)
             self._anc.append(rep.ancestors)
             self._res.append(rep.resampled)
+            if self.collect:
+                tc = time.perf_counter()
+                for c in self.collect:
+                    c.on_epoch(f, step, z[rows], ids[rows], rep)
+                collect_s += time.perf_counter() - tc
         self._replace_last_estimate()
-        self.filter_wall_s += time.perf_counter() - t0
+        self.filter_wall_s += time.perf_counter() - t0 - collect_s
 
     def step(self, odometry_row, dt, z=None, ids=None, step_index=None):
         self.advance(np.asarray(odometry_row, float)[None], np.asarray([dt], float))
@@ -245,15 +259,17 @@ class OnlineRun:
 
 
 def run_filter(episode: Episode, config: FilterConfig, seed: int = 0,
-               progress=None) -> RunResult:
+               progress=None, collect=()) -> RunResult:
     """Run ``config`` over ``episode`` with ``seed``; see :class:`RunResult`.
+
+    ``collect``: collectors called after every epoch (see :class:`OnlineRun`).
 
     ``progress`` is an optional ``callable(steps_done, total_steps)``, called after every
     observation epoch and at the end (for a progress bar; its time counts as the runner's).
     """
     t_start = time.perf_counter()
     odo_cov, obs_cov = resolve_noise(config, episode)
-    run = OnlineRun(config, episode.initial_pose, odo_cov, obs_cov, seed)
+    run = OnlineRun(config, episode.initial_pose, odo_cov, obs_cov, seed, collect=collect)
     if config.association == "known" and np.any(episode.obs_id < 0):
         raise ConfigError(
             "the episode has observations with unknown association (obs_id -1); "

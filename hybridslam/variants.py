@@ -66,16 +66,22 @@ def _load_baselines():
     from . import baselines  # noqa: F401  (registers its runners)
 
 
-def run_variant(episode, spec: Mapping, seed: int = 0, where: str = "variant", progress=None):
+def run_variant(episode, spec: Mapping, seed: int = 0, where: str = "variant", progress=None,
+                collect=()):
     """Run the variant a mapping describes over ``episode``; see :data:`BASELINE_RUNNERS`.
     ``progress(steps_done, total)`` reports a particle filter's progress (baselines run in one
-    go and do not call it)."""
+    go and do not call it); ``collect`` are a particle filter's collectors (see
+    :class:`hybridslam.runner.OnlineRun`; a baseline with collectors is an error)."""
     from .runner import run_filter
 
     spec = dict(spec)
     kind = spec.get("kind", "particle_filter")
     if kind in (None, "particle_filter"):
-        return run_filter(episode, filter_config_from_mapping(spec, where), seed, progress)
+        return run_filter(episode, filter_config_from_mapping(spec, where), seed, progress,
+                          collect=collect)
+    if collect:
+        raise ConfigError(f"{where}.kind={kind!r} is not a particle filter: it has no epochs "
+                          f"for collectors ({', '.join(c.name for c in collect)})")
     _load_baselines()
     if kind not in BASELINE_RUNNERS:
         raise ConfigError(

@@ -27,7 +27,7 @@ from __future__ import annotations
 import math
 import typing
 from collections.abc import Iterable
-from dataclasses import dataclass, field, fields, make_dataclass
+from dataclasses import asdict, dataclass, field, fields, make_dataclass
 from pathlib import Path
 from typing import Any
 
@@ -117,9 +117,17 @@ class NoiseSchema:
 @dataclass
 class RecordSchema:
     """What a run records beyond its metrics: ``weights`` saves every epoch's log weights
-    before and after each GA/PSO stage (``weights.npz``, ``weights.png``)."""
+    before and after each GA/PSO stage (``weights.npz``, ``weights.png``); ``rerun`` writes a
+    Rerun recording ``run.rrd`` (needs the ``[viz]`` extra, :mod:`testbed.app.rerun_log`)."""
 
     weights: bool = False
+    rerun: bool = False
+
+
+def _plots_default() -> dict:
+    from .animation import AnimationOptions
+
+    return {"figures": True, "animation": False, **asdict(AnimationOptions())}
 
 
 @dataclass
@@ -132,7 +140,10 @@ class AppConfig:
     seed : root of the simulation's noise streams and the filter's seed
     episode : path of an ``.npz`` episode to replay instead of simulating, or None
     progress : show a progress bar on stderr; None: only when stderr is a terminal
-    plots : write ``map.png`` and ``errors.png``
+    plots : a mapping (``figures``: write ``map.png`` and ``errors.png``; ``animation``: write
+        ``animation.gif``/``.mp4``, with the options of
+        :class:`testbed.app.animation.AnimationOptions`), or a bool: ``false`` none of them,
+        ``true`` the defaults
     """
 
     world: dict[str, Any] = MISSING
@@ -146,7 +157,8 @@ class AppConfig:
     seed: int = 0
     episode: str | None = None
     progress: bool | None = None
-    plots: bool = True
+    # Any, so that plots=false (tests, sweeps) and plots.animation=true both override it
+    plots: Any = field(default_factory=_plots_default)
     record: RecordSchema = field(default_factory=lambda: RecordSchema())
 
 
@@ -211,6 +223,8 @@ class Settings:
     progress: bool | None
     plots: bool
     record_weights: bool
+    animation: Any = None  # AnimationOptions, or None: no animation
+    record_rerun: bool = False
 
 
 _ODOMETRY_KEYS = {"noise", "noise.v_std", "noise.omega_std"}
@@ -298,9 +312,49 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         filter_config=filter_config,
         estimator_noise=EstimatorNoise(inflation, floors, odo_cfg, obs_cfg),
         progress=cfg.progress,
-        plots=bool(cfg.plots),
+        plots=_plots(cfg.plots)[0],
         record_weights=_record_weights(cfg, filter_config),
+        animation=_plots(cfg.plots, filter_config, check_variant=True)[1],
+        record_rerun=_record_rerun(cfg, filter_config),
     )
+
+
+def _plots(node, filter_config=None, check_variant: bool = False):
+    """``(figures, AnimationOptions or None)`` of the ``plots`` option: a bool (``true``: the
+    figures, no animation; ``false``: nothing) or a mapping (``figures``, ``animation`` and
+    the :class:`~testbed.app.animation.AnimationOptions`)."""
+    from .animation import AnimationOptions
+
+    if isinstance(node, bool):
+        return node, None
+    if not isinstance(node, DictConfig | dict):
+        raise ConfigError(f"plots={node!r} must be true, false or a mapping of plot options")
+    opts = _plain(node)
+    figures = opts.pop("figures", True)
+    animation = opts.pop("animation", False)
+    for key, value in (("figures", figures), ("animation", animation)):
+        if not isinstance(value, bool):
+            raise ConfigError(f"plots.{key}={value!r} must be true or false")
+    options = from_mapping(AnimationOptions, opts, "plots")
+    if not animation:
+        return figures, None
+    if check_variant and filter_config is None:
+        raise ConfigError("plots.animation=true animates a particle filter's epochs; the chosen "
+                          "variant is a baseline (try variant=fastslam1)")
+    return figures, options
+
+
+def _record_rerun(cfg, filter_config) -> bool:
+    on = bool(cfg.record.rerun)
+    if not on:
+        return False
+    if filter_config is None:
+        raise ConfigError("record.rerun=true records a particle filter's epochs; the chosen "
+                          "variant is a baseline (try variant=fastslam1)")
+    from .rerun_log import require_rerun
+
+    require_rerun()
+    return True
 
 
 def _record_weights(cfg, filter_config) -> bool:

@@ -32,7 +32,7 @@ from hybridslam.evaluation import evaluate
 from hybridslam.runner import OnlineRun, RunResult, resolve_noise
 from hybridslam.variants import run_variant
 
-from . import outputs
+from . import outputs, viz
 from .config import Settings, build_settings, conf_dir
 from .sources import episode_from_dataset
 
@@ -62,8 +62,10 @@ class ClosedLoopEstimator:
     starts at ``episode.initial_pose``) reproduces the closed-loop numbers exactly.
     """
 
-    def __init__(self, config, initial_pose, odometry_cov, observation_cov, seed: int):
+    def __init__(self, config, initial_pose, odometry_cov, observation_cov, seed: int,
+                 collect=()):
         self._args = (config, odometry_cov, observation_cov, int(seed))
+        self._collect = list(collect)
         self._initial_pose = np.asarray(initial_pose, dtype=float)
         self.online: OnlineRun | None = None
         self.step = -1
@@ -76,7 +78,8 @@ class ClosedLoopEstimator:
     def start(self, initial_pose) -> None:
         config, odo, obs, seed = self._args
         self._initial_pose = np.asarray(initial_pose, dtype=float)
-        self.online = OnlineRun(config, self._initial_pose, odo, obs, seed)
+        self.online = OnlineRun(config, self._initial_pose, odo, obs, seed,
+                                collect=self._collect)
         self.step = -1
 
     def predict(self, odometry_row, dt) -> None:
@@ -158,8 +161,9 @@ def assumed_noise(s: Settings, episode: Episode | None = None):
     return (odo, obs), scaled, sources
 
 
-def _simulate(s: Settings):
-    """Simulate; returns (episode, RunResult or None (open loop), extra metrics)."""
+def _simulate(s: Settings, collect=()):
+    """Simulate; returns (episode, RunResult or None (open loop), extra metrics).
+    ``collect``: the closed-loop filter's collectors."""
     from ..sim.simulate import simulate
 
     closed = s.sim.steer_by == "estimate"
@@ -167,7 +171,7 @@ def _simulate(s: Settings):
     if closed:
         _, (odo_cov, obs_cov), _ = assumed_noise(s)
         estimator = ClosedLoopEstimator(s.filter_config, s.world.start_pose, odo_cov, obs_cov,
-                                        s.seed)
+                                        s.seed, collect=collect)
     bar = _Bar(_progress_enabled(s.progress), _expected_steps(s), f"simulating {s.world.name}")
     t0 = time.perf_counter()
     try:
@@ -239,6 +243,7 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
     s = build_settings(cfg, overrides)
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
+    snap = None  # the snapshot collector of the animation / Rerun recording, if asked for
     if s.dataset is not None:
         episode = episode_from_dataset(s.dataset)
         result = None
@@ -254,7 +259,9 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         world_name = _world_name(episode, s.episode)
         steer_by = episode.meta.get("config", {}).get("sim", {}).get("steer_by")
     else:
-        episode, result, extra = _simulate(s)
+        # a closed loop filters while simulating: its collector (if any) exists first
+        snap = viz.snapshot_collector(s) if s.sim.steer_by == "estimate" else None
+        episode, result, extra = _simulate(s, [snap] if snap else [])
         world_name, steer_by = s.world.name, s.sim.steer_by
     _write_episode(episode, out, s.episode)
 
@@ -271,8 +278,10 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
             spec["record_weights"] = True
         bar = _Bar(_progress_enabled(s.progress), episode.n_steps,
                    f"filtering with {spec.get('name')}")
+        snap = viz.snapshot_collector(s, episode)
         try:
-            result = run_variant(episode, spec, s.seed, progress=bar.callback)
+            result = run_variant(episode, spec, s.seed, progress=bar.callback,
+                                 collect=[snap] if snap else [])
         finally:
             bar.close()
     metrics = {
@@ -300,6 +309,8 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         _write_weights(out, result, s.plots)
     if s.plots:
         _write_plots(out, result, episode, s, metrics)
+    if snap is not None:
+        viz.write(out, s, result, episode, snap, progress=_progress_enabled(s.progress))
     print(_summary(metrics, out))
     return metrics
 
