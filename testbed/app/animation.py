@@ -7,7 +7,10 @@ weight, yellow = the heaviest); the estimated landmarks (green) with their 95 % 
 (:func:`testbed.app.plots.ellipse_points`) and the true ones (black ``+``); the epoch's
 observations as rays from the mean pose (orange); the particles a GA/PSO stage moved, before
 (grey rings) and after (red dots) joined by a line; "resampled" when the epoch resampled; and,
-when given, the planner's obstacles (grey discs) and its current plan (cyan). Below, a time panel
+when given, the planner's obstacles (grey discs) and its current plan (cyan). An inset (lower
+right) shows the same around the particle cloud, whose size a world-scale view hides: a square
+window centred on the particles' median, 0.5, 1, 2, 5, 10, 20 or 50 m wide (the smallest that
+holds them; :func:`_zoom_half_width`). Below, a time panel
 (:class:`_TimePanel`): position error, pose NEES (3 DoF, log scale) with its single-run 95 %
 chi-square band, and the ESS with the particle count and the resampling threshold; a cursor
 marks the frame's time.
@@ -136,20 +139,26 @@ def _limits(scene: RunScene, margin: float = 0.08):
     return (lo[0] - pad, hi[0] + pad), (lo[1] - pad, hi[1] + pad)
 
 
-class _MapPanel:
-    """The world-frame view of one run (see the module docstring)."""
+ZOOM_HALF_WIDTHS = (0.25, 0.5, 1.0, 2.5, 5.0, 10.0, 25.0)  # [m] the zoom inset's choices
 
-    def __init__(self, ax, scene: RunScene, show_legend: bool):
+
+def _zoom_half_width(xy: np.ndarray) -> float:
+    """Half-width of the zoom window [m]: the smallest of :data:`ZOOM_HALF_WIDTHS` holding
+    every particle with room to spare (steps, not a continuous zoom, so it does not breathe)."""
+    spread = float(np.max(np.abs(xy - np.median(xy, axis=0)))) if len(xy) else 0.0
+    for h in ZOOM_HALF_WIDTHS:
+        if 1.6 * spread <= h:
+            return h
+    return ZOOM_HALF_WIDTHS[-1]
+
+
+class _Layers:
+    """The per-frame artists of one map axes (the world view or its zoom inset)."""
+
+    def __init__(self, ax, scene: RunScene, zoom: bool):
         from matplotlib.collections import LineCollection
 
-        self.ax, self.scene = ax, scene
-        ax.set_aspect("equal", adjustable="box")
-        xlim, ylim = _limits(scene)
-        ax.set_xlim(*xlim)
-        ax.set_ylim(*ylim)
-        ax.set_xlabel("x [m]")
-        ax.set_ylabel("y [m]")
-        ax.set_title(scene.label, fontsize=10)
+        big = 1.0 if zoom else 0.0  # markers a little larger in the zoom
         if scene.obstacles is not None and len(scene.obstacles):
             from matplotlib.collections import EllipseCollection
 
@@ -158,8 +167,8 @@ class _MapPanel:
                 2 * o[:, 2], 2 * o[:, 2], 0.0, units="xy", offsets=o[:, :2],
                 offset_transform=ax.transData, facecolors="0.6", alpha=0.35, zorder=1))
         if scene.landmarks is not None:
-            ax.plot(*scene.landmarks.T, "+", color="black", ms=6, label="true landmarks",
-                    zorder=2)
+            ax.plot(*scene.landmarks.T, "+", color="black", ms=6 + 2 * big,
+                    label="true landmarks", zorder=2)
         if scene.waypoints is not None:
             ax.plot(*scene.waypoints.T, "s", mfc="none", color="0.6", ms=5, zorder=2)
         self.plan, = ax.plot([], [], "--", color="tab:cyan", lw=1.5, label="plan", zorder=3)
@@ -172,14 +181,37 @@ class _MapPanel:
         self.lms = ax.scatter([], [], marker="x", color="tab:green", s=20, zorder=5,
                               label="estimated landmarks")
         self.move_lines = ax.add_collection(LineCollection([], colors="0.4", lw=0.6, zorder=6))
-        self.before = ax.scatter([], [], s=14, facecolors="none", edgecolors="0.4", lw=0.7,
-                                 zorder=6, label="moved: before")
-        self.after = ax.scatter([], [], s=6, color="tab:red", zorder=7, label="moved: after")
-        self.cloud = ax.scatter([], [], s=9, c=[], cmap=PARTICLE_CMAP, vmin=0.0, vmax=1.0,
-                                lw=0, zorder=8, label="particles")
+        self.before = ax.scatter([], [], s=14 + 10 * big, facecolors="none", edgecolors="0.4",
+                                 lw=0.7, zorder=6, label="moved: before")
+        self.after = ax.scatter([], [], s=6 + 6 * big, color="tab:red", zorder=7,
+                                label="moved: after")
+        self.cloud = ax.scatter([], [], s=9 + 9 * big, c=[], cmap=PARTICLE_CMAP, vmin=0.0,
+                                vmax=1.0, lw=0, zorder=8, label="particles (by weight)")
+
+
+class _MapPanel:
+    """The world-frame view of one run, with a zoom inset on the particle cloud (lower right;
+    see the module docstring)."""
+
+    def __init__(self, ax, scene: RunScene, show_legend: bool):
+        self.ax, self.scene = ax, scene
+        ax.set_aspect("equal", adjustable="box")
+        xlim, ylim = _limits(scene)
+        ax.set_xlim(*xlim)
+        ax.set_ylim(*ylim)
+        ax.set_xlabel("x [m]")
+        ax.set_ylabel("y [m]")
+        ax.set_title(scene.label, fontsize=10)
+        self.zoom = ax.inset_axes([0.66, 0.01, 0.33, 0.33], zorder=10)
+        self.zoom.set_aspect("equal", adjustable="box")
+        self.zoom.set_xticks([])
+        self.zoom.set_yticks([])
+        self.layers = [_Layers(ax, scene, zoom=False), _Layers(self.zoom, scene, zoom=True)]
         self.text = ax.text(0.02, 0.98, "", transform=ax.transAxes, va="top", fontsize=8,
-                            family="monospace", zorder=9,
+                            family="monospace", zorder=11,
                             bbox={"facecolor": "white", "alpha": 0.7, "lw": 0})
+        self.zoom_text = self.zoom.text(0.03, 0.97, "", transform=self.zoom.transAxes,
+                                        va="top", fontsize=6, zorder=11)
         if show_legend:
             ax.legend(loc="upper center", bbox_to_anchor=(0.5, -0.09), ncol=4, fontsize=6,
                       markerscale=1.5, frameon=False)
@@ -188,31 +220,39 @@ class _MapPanel:
         s, snap = self.scene, self.scene.snapshots
         k = s.frame_step(f)
         n = k + 1
-        if s.truth is not None:
-            self.truth.set_data(s.truth[:n, 0], s.truth[:n, 1])
-        self.est.set_data(s.pose_mean[:n, 0], s.pose_mean[:n, 1])
         poses, lw = snap["poses"][f], snap["log_weights"][f]
         w = np.exp(lw - np.max(lw))
         order = np.argsort(w)  # the heaviest on top
-        self.cloud.set_offsets(poses[order, :2])
-        self.cloud.set_array(w[order])
         lm = frame_slice(snap, "lm", f)
         mean, cov = snap["lm_mean"][lm], snap["lm_cov"][lm]
-        self.lms.set_offsets(mean if len(mean) else np.zeros((0, 2)))
-        self.ellipses.set_segments(list(ellipse_points(mean, cov, n=32)) if len(mean) else [])
+        ellipses = list(ellipse_points(mean, cov, n=32)) if len(mean) else []
         ob = frame_slice(snap, "obs", f)
         z, pose = snap["obs_z"][ob], snap["pose_mean"][f]
         ends = pose[:2] + z[:, :1] * np.column_stack([np.cos(pose[2] + z[:, 1]),
                                                       np.sin(pose[2] + z[:, 1])])
-        self.rays.set_segments([np.array([pose[:2], e]) for e in ends])
+        rays = [np.array([pose[:2], e]) for e in ends]
         mv = frame_slice(snap, "move", f)
         b, a = snap["move_before"][mv], snap["move_after"][mv]
-        self.before.set_offsets(b if len(b) else np.zeros((0, 2)))
-        self.after.set_offsets(a if len(a) else np.zeros((0, 2)))
-        self.move_lines.set_segments(list(np.stack([b, a], axis=1)))
         plan = [p for step, p in s.plans if step <= max(k, 0)]
-        xy = np.asarray(plan[-1], float).reshape(-1, 2) if plan else np.zeros((0, 2))
-        self.plan.set_data(xy[:, 0], xy[:, 1])
+        plan_xy = np.asarray(plan[-1], float).reshape(-1, 2) if plan else np.zeros((0, 2))
+        for layer in self.layers:
+            if s.truth is not None:
+                layer.truth.set_data(s.truth[:n, 0], s.truth[:n, 1])
+            layer.est.set_data(s.pose_mean[:n, 0], s.pose_mean[:n, 1])
+            layer.cloud.set_offsets(poses[order, :2])
+            layer.cloud.set_array(w[order])
+            layer.lms.set_offsets(mean if len(mean) else np.zeros((0, 2)))
+            layer.ellipses.set_segments(ellipses)
+            layer.rays.set_segments(rays)
+            layer.before.set_offsets(b if len(b) else np.zeros((0, 2)))
+            layer.after.set_offsets(a if len(a) else np.zeros((0, 2)))
+            layer.move_lines.set_segments(list(np.stack([b, a], axis=1)))
+            layer.plan.set_data(plan_xy[:, 0], plan_xy[:, 1])
+        h = _zoom_half_width(poses[:, :2])
+        c = np.median(poses[:, :2], axis=0)
+        self.zoom.set_xlim(c[0] - h, c[0] + h)
+        self.zoom.set_ylim(c[1] - h, c[1] + h)
+        self.zoom_text.set_text(f"zoom: {2 * h:g} m wide")
         t = s.frame_t[f]
         ess = 1.0 / np.sum((w / np.sum(w)) ** 2)
         lines = [f"t {t:7.1f} s  epoch {int(snap['epoch'][f]):5d}", f"ESS {ess:6.1f} / {len(w)}"]

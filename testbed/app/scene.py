@@ -42,7 +42,8 @@ class RunScene:
     pose_mean, pose_cov : (K, 3), (K, 3, 3) the estimate [m, m, rad]
     truth : (K, 3) or None, the true pose
     pose_error : (K,) [m] or None; nees : (K,) or None (3 DoF pose NEES)
-    epoch_step : (E,) control step of each epoch; epoch_t : (E,) its time [s]; ess : (E,) [particles]; resampled : (E,) bool
+    epoch_step : (E,) control step of each epoch; epoch_t : (E,) its time [s]
+    ess : (E,) [particles]; resampled : (E,) bool
     particles : M; resample_threshold : ESS share that triggers resampling, or None
     snapshots : the collector's arrays (see :mod:`hybridslam.snapshots`)
     frame_t : (F,) time of each snapshot [s] (0 for the initial frame)
