@@ -100,7 +100,8 @@ def ffmpeg_path() -> str | None:
 @dataclass(frozen=True)
 class Rendered:
     """What :func:`render_animation` wrote: the file, its frame count and size in pixels, the
-    render wall time [s], and per map panel ``(xlim, ylim, (x0, y0, x1, y1) pixel box)``."""
+    render wall and CPU time of this process [s], and per map panel
+    ``(xlim, ylim, (x0, y0, x1, y1) pixel box)``."""
 
     path: Path
     frames: int
@@ -108,6 +109,7 @@ class Rendered:
     height: int
     wall_s: float
     panels: tuple
+    cpu_s: float = 0.0
 
     def to_pixel(self, xy, panel: int = 0) -> np.ndarray:
         """(n, 2) world points [m] of map panel ``panel`` -> (n, 2) ``(column, row)`` pixels
@@ -337,7 +339,7 @@ class _GifSink:
         from PIL import Image
 
         img = Image.fromarray(np.ascontiguousarray(rgba[..., :3]))
-        self.frames.append(img.quantize(colors=255, method=Image.Quantize.MEDIANCUT))
+        self.frames.append(img.quantize(colors=255, method=Image.Quantize.FASTOCTREE))
 
     def close(self) -> None:
         first, *rest = self.frames
@@ -393,7 +395,7 @@ def render_animation(path, scenes: RunScene | list[RunScene], options: Animation
 
     ``progress``: a tqdm bar over the frames on stderr.
     """
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     scenes = [scenes] if isinstance(scenes, RunScene) else list(scenes)
     if not scenes:
         raise ConfigError("render_animation needs at least one scene")
@@ -436,4 +438,5 @@ def render_animation(path, scenes: RunScene | list[RunScene], options: Animation
             bar.close()
         plt.close(fig)
     sink.close()
-    return Rendered(path, len(frames), width, height, time.perf_counter() - t0, boxes)
+    return Rendered(path, len(frames), width, height, time.perf_counter() - t0, boxes,
+                    time.process_time() - c0)
