@@ -1,9 +1,10 @@
 """Per-run records of a particle filter as small collector objects.
 
-A collector has a ``name``, three hooks the run calls (each optional), ``result()`` (kept in
+A collector has a ``name``, four hooks the run calls (each optional), ``result()`` (kept in
 ``RunResult.records[name]``) and ``summary()`` (scalars merged into ``RunResult.summary``,
 which :func:`hybridslam.evaluation.evaluate` puts into the metrics)::
 
+    on_start(particles)       once, with the initial particle set, before step 0
     on_block(block: Block)    after each predicted block of control steps
     on_epoch(event: EpochEvent)   after each observation epoch
     on_scan(scan: ScanEnd)    after all epochs of one observed step
@@ -49,6 +50,8 @@ class EpochEvent:
         resampling and the stages after it; log weights shifted to max 0)
     record : :class:`~hybridslam.fastslam.epoch.EpochRecord`, the stages' weights and moves
         (each move's particle indices, poses before and after)
+    map_estimate : ``() -> (ids (L,), mean (L, 2), cov (L, 2, 2))``, the run's map estimate
+        now (computed only when a collector asks: it costs a pass over the map)
     """
 
     index: int
@@ -60,6 +63,7 @@ class EpochEvent:
     ancestors: int
     particles: object
     record: object
+    map_estimate: object = None
 
 
 @dataclass(frozen=True)
@@ -77,6 +81,9 @@ class Collector:
     """Base: every hook does nothing; :meth:`summary` is empty."""
 
     name = ""
+
+    def on_start(self, particles) -> None:
+        pass
 
     def on_block(self, block: Block) -> None:
         pass

@@ -69,13 +69,29 @@ class OnlineRun:
         )
         defaults = default_collectors(config)
         self.track, self.epoch_stats = defaults[0], defaults[1]
-        self.collectors = defaults + list(collect)
+        # the default records are the filter's output (filter time); extra collectors
+        # (animation snapshots, ...) are not filter time
+        self._defaults, self._extras = defaults, list(collect)
+        self.collectors = defaults + self._extras
         check_names(self.collectors)
         # unknown association: the episode rows of each scan, to score the association
         self._scan_rows: list[np.ndarray] = []
         self._n_obs = 0
         self._n_epochs = 0
         self.filter_wall_s = 0.0
+        for c in self.collectors:
+            c.on_start(self.filter.particles)
+
+    def _notify(self, hook: str, arg) -> float:
+        """Call ``hook(arg)`` on every collector; returns the extra collectors' time [s]."""
+        for c in self._defaults:
+            getattr(c, hook)(arg)
+        if not self._extras:
+            return 0.0
+        t0 = time.perf_counter()
+        for c in self._extras:
+            getattr(c, hook)(arg)
+        return time.perf_counter() - t0
 
     def advance(self, odometry, dt):
         """Predict through ``B`` steps (B, 2), (B,) without observations."""
@@ -83,9 +99,8 @@ class OnlineRun:
         f = self.filter
         path = f.predict(odometry, dt)
         block = Block(path, f.particles.weights(), f.path_pose_covs)
-        for c in self.collectors:
-            c.on_block(block)
-        self.filter_wall_s += time.perf_counter() - t0
+        extra_s = self._notify("on_block", block)
+        self.filter_wall_s += time.perf_counter() - t0 - extra_s
 
     def observe(self, step, z, ids):
         """Process the observations (J, 2), (J,) taken after control step ``step``."""
@@ -99,25 +114,43 @@ class OnlineRun:
             epochs = [(step, np.arange(len(ids)))]
             self._scan_rows.append(self._n_obs + np.arange(len(ids)))
         self._n_obs += len(ids)
+        extra_s = 0.0
         for _, rows in epochs:
             if self.config.association == "known":
                 rep = f.update(z[rows], ids[rows])
             else:
                 rep = f.update_unknown(z[rows])
             event = EpochEvent(self._n_epochs, step, z[rows], ids[rows], rep.neff,
-                               rep.resampled, rep.ancestors, f.particles, rep.record)
+                               rep.resampled, rep.ancestors, f.particles, rep.record,
+                               self.map_estimate)
             self._n_epochs += 1
-            for c in self.collectors:
-                c.on_epoch(event)
+            extra_s += self._notify("on_epoch", event)
         scan = ScanEnd(step, f.particles, f.particles.weights(), f.pose_covs())
-        for c in self.collectors:
-            c.on_scan(scan)
-        self.filter_wall_s += time.perf_counter() - t0
+        extra_s += self._notify("on_scan", scan)
+        self.filter_wall_s += time.perf_counter() - t0 - extra_s
 
     def step(self, odometry_row, dt, z=None, ids=None, step_index=None):
         self.advance(np.asarray(odometry_row, float)[None], np.asarray([dt], float))
         if z is not None and len(z):
             self.observe(step_index, np.asarray(z, float), np.asarray(ids))
+
+    def _map(self, w):
+        f = self.filter
+        unknown = self.config.association == "unknown"
+        known = f.particles.known
+        if unknown and f.associator is not None:
+            known = f.associator.reported(f.particles)  # tentative landmarks are not reported
+        slots, lm_mean, lm_cov = map_estimate(
+            f.particles.means, f.particles.covs, known, w,
+            "best" if unknown else self.config.map_estimate,
+        )
+        ids = slots if unknown else f.slot_ids[slots]
+        return np.asarray(ids, dtype=np.int64), lm_mean, lm_cov, known
+
+    def map_estimate(self):
+        """The map estimate now: ``ids (L,), mean (L, 2) [m], cov (L, 2, 2) [m^2]`` (with
+        unknown association the best particle's confirmed landmarks, slot numbers as ids)."""
+        return self._map(self.filter.particles.weights())[:3]
 
     def pose_estimate(self):
         """The latest weighted mean pose (3,)."""
@@ -133,14 +166,7 @@ class OnlineRun:
         t0 = time.perf_counter()
         w = f.particles.weights()
         unknown = self.config.association == "unknown"
-        known = f.particles.known
-        if unknown and f.associator is not None:
-            known = f.associator.reported(f.particles)  # tentative landmarks are not reported
-        slots, lm_mean, lm_cov = map_estimate(
-            f.particles.means, f.particles.covs, known, w,
-            "best" if unknown else self.config.map_estimate,
-        )
-        ids = slots if unknown else f.slot_ids[slots]
+        ids, lm_mean, lm_cov, known = self._map(w)
         self.filter_wall_s += time.perf_counter() - t0
         extras = {}
         if unknown:

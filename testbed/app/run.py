@@ -30,7 +30,7 @@ from hybridslam.evaluation import evaluate
 from hybridslam.result import RunResult
 from hybridslam.variants import run_variant
 
-from . import outputs
+from . import outputs, viz
 from .config import Settings, build_settings
 from .noise import assumed_noise
 from .paths import conf_dir
@@ -92,7 +92,10 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
     s = build_settings(cfg, overrides)
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
-    src = SOURCES[s.mode](s)
+    # the snapshots of the animation / Rerun recording: a closed loop filters while it
+    # simulates, so its collector exists first (a source that does not filter ignores it)
+    snap = viz.snapshot_collector(s) if s.mode == "simulate" else None
+    src = SOURCES[s.mode](s, [snap] if snap else [])
     episode, result = src.episode, src.result
     _write_episode(episode, out, s.episode)
 
@@ -106,8 +109,10 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
             spec["record_weights"] = True
         bar = Bar(progress_enabled(s.progress), episode.n_steps,
                   f"filtering with {spec.get('name')}")
+        snap = viz.snapshot_collector(s, episode)
         try:
-            result = run_variant(episode, spec, s.seed, progress=bar.callback)
+            result = run_variant(episode, spec, s.seed, progress=bar.callback,
+                                 collect=[snap] if snap else [])
         finally:
             bar.close()
     metrics = {
@@ -133,6 +138,8 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         _write_weights(out, result, s.plots)
     if s.plots:
         _write_plots(out, result, episode, s, metrics)
+    if snap is not None:
+        viz.write(out, s, result, episode, snap, progress=progress_enabled(s.progress))
     print(_summary(metrics, out))
     return metrics
 

@@ -81,8 +81,9 @@ def _expected_steps(s) -> int:
     return max(1, min(cap, int(length / s.controller.speed * s.sim.control_hz)))
 
 
-def from_simulation(s) -> Sourced:
-    """Simulate ``s.world``; in closed loop (``sim.steer_by=estimate``) the filter runs inside."""
+def from_simulation(s, collect=()) -> Sourced:
+    """Simulate ``s.world``; in closed loop (``sim.steer_by=estimate``) the filter runs inside,
+    with the extra collectors ``collect``."""
     from ..sim.simulate import simulate
 
     closed = s.sim.steer_by == "estimate"
@@ -90,7 +91,7 @@ def from_simulation(s) -> Sourced:
     if closed:
         _, (odo_cov, obs_cov), _ = assumed_noise(s)
         estimator = ClosedLoopEstimator(s.filter_config, s.world.start_pose, odo_cov, obs_cov,
-                                        s.seed)
+                                        s.seed, collect=collect)
     bar = Bar(progress_enabled(s.progress), _expected_steps(s), f"simulating {s.world.name}")
     t0 = time.perf_counter()
     try:
@@ -125,7 +126,7 @@ def _world_name(episode: Episode, path: Path) -> str:
     return str(episode.meta.get("world_name") or path.stem)
 
 
-def from_replay(s) -> Sourced:
+def from_replay(s, collect=()) -> Sourced:
     """Load the recorded episode ``s.episode``."""
     episode = load_episode(s.episode)
     extra = {k: episode.meta[k] for k in REPLAYED_META if k in episode.meta}
@@ -135,7 +136,7 @@ def from_replay(s) -> Sourced:
                    recorded=True)
 
 
-def from_dataset(s) -> Sourced:
+def from_dataset(s, collect=()) -> Sourced:
     """Load the recorded dataset ``s.dataset`` names."""
     episode = episode_from_dataset(s.dataset)
     extra = {"filter_initial_pose": episode.initial_pose.tolist()}

@@ -48,8 +48,11 @@ class ClosedLoopEstimator:
     seed : the filter's seed
     """
 
-    def __init__(self, config, initial_pose, odometry_cov, observation_cov, seed: int):
+    def __init__(self, config, initial_pose, odometry_cov, observation_cov, seed: int,
+                 collect=()):
+        # collect: extra collectors of the filter (hybridslam.collect), e.g. snapshots
         self._args = (config, odometry_cov, observation_cov, int(seed))
+        self._collect = list(collect)
         self._initial_pose = np.asarray(initial_pose, dtype=float)
         self.online: OnlineRun | None = None
         self.step = -1
@@ -62,7 +65,8 @@ class ClosedLoopEstimator:
     def start(self, initial_pose) -> None:
         config, odo, obs, seed = self._args
         self._initial_pose = np.asarray(initial_pose, dtype=float)
-        self.online = OnlineRun(config, self._initial_pose, odo, obs, seed)
+        self.online = OnlineRun(config, self._initial_pose, odo, obs, seed,
+                                collect=self._collect)
         self.step = -1
 
     def predict(self, odometry_row, dt) -> None:
