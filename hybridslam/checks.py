@@ -12,6 +12,8 @@ import dataclasses
 import math
 from collections.abc import Mapping
 
+import numpy as np
+
 from hybridslam.errors import ConfigError
 
 
@@ -38,6 +40,16 @@ def check_int(owner: str, key: str, value, *, lo=None, hi=None):
     """Return ``value`` as an int in ``[lo, hi]``; floats like ``4.0`` are accepted."""
     if isinstance(value, bool):
         raise ConfigError(f"{owner}.{key} must be an integer, got {value!r}")
+    if isinstance(value, int | np.integer):
+        # exact: float() would round integers beyond 2**53 (seed=9007199254740993)
+        n = int(value)
+        if lo is not None and n < lo:
+            raise ConfigError(f"{owner}.{key} must be >= {lo}, got {value!r}")
+        if hi is not None and n > hi:
+            raise ConfigError(f"{owner}.{key} must be <= {hi}, got {value!r}")
+        return n
+    if isinstance(value, str) and value.strip().lstrip("+-").isdigit():
+        return check_int(owner, key, int(value), lo=lo, hi=hi)
     try:
         x = float(value)
     except (TypeError, ValueError) as err:

@@ -25,9 +25,19 @@ def _choice(name, value, choices):
 
 def as_cov2(name, value):
     """A (2, 2) covariance from a (2,2) array, or from ``[std_a, std_b]`` standard deviations."""
-    arr = np.asarray(value, dtype=float)
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"{name} must be a (2, 2) covariance or two standard deviations, "
+                          f"got {value!r}") from err
     if arr.shape == (2,):
+        if not np.all(arr > 0) or not np.all(np.isfinite(arr)):
+            # squaring would turn a negative standard deviation into a valid variance
+            raise ConfigError(f"{name}: standard deviations must be positive and finite, "
+                              f"got {value!r}")
         arr = np.diag(arr**2)
+    if arr.shape == (2, 2) and not np.all(np.isfinite(arr)):
+        raise ConfigError(f"{name} must be finite, got {value!r}")
     if arr.shape != (2, 2) or not np.allclose(arr, arr.T) or np.any(np.linalg.eigvalsh(arr) <= 0):
         raise ConfigError(
             f"{name} must be a symmetric positive definite (2, 2) covariance or two positive "

@@ -33,6 +33,24 @@ Optional fields:
 ==================  ========  =====================================================================
 
 Files are compressed ``.npz`` archives written and read without pickle.
+
+Validation (:func:`validate`, run on construction) checks shapes, row counts, dtypes (a boolean
+array is never an id or a number), finiteness, order, and these physical bounds, far beyond any
+ground robot but small enough that no product in the filter overflows:
+
+==============================  =================================================
+``odometry``                    ``|v| <= 1e3`` m/s, ``|omega| <= 1e3`` rad/s
+``obs_range``                   ``0 < range <= 1e6`` m (a range of exactly 0 has no bearing)
+``obs_bearing``                 ``|bearing| <= 1e3`` rad (unwrapped values are allowed)
+``control_dt``                  ``0 <= dt <= 1e6`` s
+positions and poses             ``|x|, |y| <= 1e7`` m, ``|theta| <= 1e3`` rad
+``odometry_cov``                standard deviations ``<= 1e3`` m/s, rad/s
+``observation_cov``             standard deviations ``<= 1e6`` m, ``1e3`` rad
+==============================  =================================================
+
+and consistency: ``control_t[k] - control_t[k-1] == control_dt[k]`` (to 1e-5 s + 1e-6
+relative), at least one step, time that advances (not all stamps equal), distinct
+``landmark_ids``, ``meta`` a JSON object whose ``config`` (if any) is an object.
 """
 
 from __future__ import annotations
@@ -58,6 +76,25 @@ _REQUIRED = {
     "obs_id": ((None,), np.integer),
     "initial_pose": ((3,), np.floating),
 }
+#: physical bounds per field, per column: (lower, upper, unit); see the module docstring
+MAX_SPEED, MAX_TURN_RATE, MAX_RANGE, MAX_ANGLE, MAX_COORD, MAX_DT = 1e3, 1e3, 1e6, 1e3, 1e7, 1e6
+_POSE_BOUNDS = [(-MAX_COORD, MAX_COORD, "m"), (-MAX_COORD, MAX_COORD, "m"),
+                (-MAX_ANGLE, MAX_ANGLE, "rad")]
+_BOUNDS = {
+    "odometry": [(-MAX_SPEED, MAX_SPEED, "m/s"), (-MAX_TURN_RATE, MAX_TURN_RATE, "rad/s")],
+    "obs_range": [(-np.inf, MAX_RANGE, "m")],  # negatives and 0 have their own messages
+    "obs_bearing": [(-MAX_ANGLE, MAX_ANGLE, "rad")],
+    "control_dt": [(0.0, MAX_DT, "s")],
+    "initial_pose": _POSE_BOUNDS,
+    "truth_pose": _POSE_BOUNDS,
+    "landmarks": _POSE_BOUNDS[:2],
+}
+#: largest standard deviation on each diagonal entry of the nominal covariances
+_STD_BOUNDS = {"odometry_cov": (MAX_SPEED, MAX_TURN_RATE),
+               "observation_cov": (MAX_RANGE, MAX_ANGLE)}
+#: control_t differences must match control_dt to within this (absolute [s], relative)
+DT_ATOL, DT_RTOL = 1e-5, 1e-6
+
 _OPTIONAL = {
     "truth_pose": ((None, 3), np.floating),
     "landmark_ids": ((None,), np.integer),
@@ -94,6 +131,10 @@ class Episode:
             if value is None:
                 continue
             arr = np.asarray(value)
+            if arr.dtype == np.bool_:
+                # True/False would silently become ids or readings 1/0
+                want = "integers" if np.issubdtype(kind, np.integer) else "numbers"
+                raise EpisodeError(f"episode field '{name}' is boolean; it must hold {want}")
             if np.issubdtype(kind, np.integer) and arr.size and not np.issubdtype(
                 arr.dtype, np.integer
             ):
@@ -106,6 +147,14 @@ class Episode:
                 setattr(self, name, np.array(arr, dtype=dtype))
             except (TypeError, ValueError) as err:
                 raise EpisodeError(f"episode field '{name}' is not numeric: {err}") from err
+        if not isinstance(self.meta, dict):
+            raise EpisodeError(f"episode field 'meta' must be a JSON object (a dict), got "
+                               f"{type(self.meta).__name__}")
+        config = self.meta.get("config")
+        if config is not None and not (isinstance(config, dict) and all(
+                isinstance(v, dict) for v in config.values())):
+            raise EpisodeError("episode field 'meta': 'config' must be an object of objects "
+                               f"(robot, sensor, sim, ...), got {config!r:.60}")
         validate(self)
 
     # --- convenience -----------------------------------------------------------------------
@@ -198,6 +247,8 @@ def validate(ep: Episode) -> None:
             finite = np.isfinite(value).reshape(value.shape[0], -1) if value.ndim else [[False]]
             bad = int(np.flatnonzero(~np.all(finite, axis=1))[0])
             raise EpisodeError(f"episode field '{name}' holds a non-finite value (row {bad})")
+    if k == 0:
+        raise EpisodeError("episode has zero control steps (field 'control_t' is empty)")
     if k and np.any(ep.control_dt < 0):
         raise EpisodeError(
             f"episode field 'control_dt' is negative at step {int(np.argmax(ep.control_dt < 0))}"
@@ -205,6 +256,18 @@ def validate(ep: Episode) -> None:
     if k > 1 and np.any(np.diff(ep.control_t) < 0):
         step = int(np.argmax(np.diff(ep.control_t) < 0)) + 1
         raise EpisodeError(f"episode field 'control_t' decreases at step {step}")
+    if k > 1:
+        gap = np.diff(ep.control_t)
+        bad = ~np.isclose(gap, ep.control_dt[1:], rtol=DT_RTOL, atol=DT_ATOL)
+        if np.any(bad):
+            s = int(np.argmax(bad)) + 1
+            raise EpisodeError(
+                f"episode fields 'control_dt' and 'control_t' disagree at step {s}: control_dt "
+                f"is {ep.control_dt[s]:.6g} s but control_t advances {gap[s - 1]:.6g} s")
+        if ep.control_t[-1] == ep.control_t[0]:
+            raise EpisodeError(f"episode field 'control_t': all {k} timestamps are equal "
+                               f"({ep.control_t[0]:g} s); the episode spans no time")
+    _check_bounds(ep)
     if j:
         if ep.obs_step.min() < 0 or ep.obs_step.max() >= k:
             raise EpisodeError(f"episode field 'obs_step' must lie in [0, {k}), got "
@@ -215,6 +278,10 @@ def validate(ep: Episode) -> None:
             raise EpisodeError(
                 f"episode field 'obs_range' is negative at row {int(np.argmax(ep.obs_range < 0))}"
             )
+        if np.any(ep.obs_range == 0):
+            raise EpisodeError(
+                f"episode field 'obs_range' is 0 at row {int(np.argmax(ep.obs_range == 0))}; "
+                "a landmark at the sensor has no bearing (drop the reading)")
         if ep.obs_id.min() < -1:
             raise EpisodeError("episode field 'obs_id' must be a landmark id >= 0 or -1 (unknown)")
     if (ep.landmarks is None) != (ep.landmark_ids is None):
@@ -224,6 +291,11 @@ def validate(ep: Episode) -> None:
             f"episode field 'landmarks' has {ep.landmarks.shape[0]} rows, "
             f"but 'landmark_ids' has {ep.landmark_ids.shape[0]}"
         )
+    if ep.landmark_ids is not None:
+        uniq, counts = np.unique(ep.landmark_ids, return_counts=True)
+        if np.any(counts > 1):
+            raise EpisodeError(f"episode field 'landmark_ids' repeats id(s) "
+                               f"{uniq[counts > 1][:5].tolist()}; ids must be distinct")
     if ep.truth_pose is not None and ep.truth_pose.shape[0] != k:
         raise EpisodeError(
             f"episode field 'truth_pose' has {ep.truth_pose.shape[0]} rows, but control_t has {k}"
@@ -233,6 +305,30 @@ def validate(ep: Episode) -> None:
         if cov is not None:
             if not np.allclose(cov, cov.T) or np.any(np.linalg.eigvalsh(cov) <= 0):
                 raise EpisodeError(f"episode field '{name}' must be symmetric positive definite")
+            top = np.asarray(_STD_BOUNDS[name]) ** 2
+            if np.any(np.diag(cov) > top):
+                raise EpisodeError(f"episode field '{name}' has variances {np.diag(cov)} above "
+                                   f"the physical bounds {top} (standard deviations "
+                                   f"{_STD_BOUNDS[name]})")
+
+
+def _check_bounds(ep: Episode) -> None:
+    """Every value of the bounded fields within its physical range (see the module docstring)."""
+    for name, bounds in _BOUNDS.items():
+        value = getattr(ep, name)
+        if value is None or value.size == 0:
+            continue
+        # one row per record: (n,) -> (n, 1); initial_pose (3,) -> (1, 3)
+        cols = value.reshape(1, 3) if name == "initial_pose" else value.reshape(value.shape[0], -1)
+        for c, (lo, hi, unit) in enumerate(bounds):
+            col = cols[:, c]
+            bad = (col < lo) | (col > hi)
+            if np.any(bad):
+                row = int(np.argmax(bad))
+                what = f"column {c} " if len(bounds) > 1 else ""
+                raise EpisodeError(
+                    f"episode field '{name}' {what}is {col[row]:.6g} {unit} at row {row}, "
+                    f"outside the physical range [{lo:g}, {hi:g}] {unit}")
 
 
 def save_episode(ep: Episode, path: str | os.PathLike) -> None:
@@ -248,9 +344,42 @@ def save_episode(ep: Episode, path: str | os.PathLike) -> None:
     os.replace(tmp, path)
 
 
+_ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
+
+
+def _sniff(path: str) -> None:
+    """Name what the file is when it cannot be an ``.npz``: missing, empty, text, ``.npy``."""
+    try:
+        with open(path, "rb") as fh:
+            head = fh.read(512)
+    except FileNotFoundError as err:
+        raise EpisodeError(f"episode file '{path}' does not exist") from err
+    except IsADirectoryError as err:
+        raise EpisodeError(f"episode file '{path}' is a directory, not an .npz archive") from err
+    except OSError as err:
+        raise EpisodeError(f"episode file '{path}' cannot be read: {err}") from err
+    if not head:
+        raise EpisodeError(f"episode file '{path}' is empty (0 bytes), not an .npz archive")
+    if head.startswith(b"\x93NUMPY"):
+        raise EpisodeError(f"episode file '{path}' holds one array (.npy), not an .npz archive")
+    if not head.startswith(_ZIP_MAGIC):
+        kind = "a text file" if _is_text(head) else "not a zip archive"
+        raise EpisodeError(f"episode file '{path}' is {kind}, not an .npz archive "
+                           f"(starts with {head[:16]!r})")
+
+
+def _is_text(head: bytes) -> bool:
+    try:
+        head.decode("utf-8")
+    except UnicodeDecodeError:
+        return False
+    return b"\x00" not in head
+
+
 def load_episode(path: str | os.PathLike) -> Episode:
     """Read and validate an episode file; errors name the file and the field."""
     path = os.fspath(path)
+    _sniff(path)
     try:
         data = np.load(path, allow_pickle=False)
         if not isinstance(data, np.lib.npyio.NpzFile):
@@ -260,7 +389,7 @@ def load_episode(path: str | os.PathLike) -> Episode:
             contents = {name: data[name] for name in data.files}
     except FileNotFoundError as err:
         raise EpisodeError(f"episode file '{path}' does not exist") from err
-    except (zipfile.BadZipFile, OSError, ValueError) as err:
+    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as err:
         raise EpisodeError(f"episode file '{path}' is not a readable .npz archive: {err}") from err
     missing = [name for name in _REQUIRED if name not in contents]
     if missing:
@@ -271,6 +400,9 @@ def load_episode(path: str | os.PathLike) -> Episode:
             meta = json.loads(str(contents.pop("meta_json")))
         except json.JSONDecodeError as err:
             raise EpisodeError(f"episode file '{path}': field 'meta_json' is not JSON") from err
+        if not isinstance(meta, dict):
+            raise EpisodeError(f"episode file '{path}': field 'meta_json' must hold a JSON "
+                               f"object, got a JSON {type(meta).__name__}")
     known = set(_REQUIRED) | set(_OPTIONAL)
     kw = {name: value for name, value in contents.items() if name in known}
     try:

@@ -196,7 +196,8 @@ def test_negative_values():
 def test_zero_length_steps_are_allowed():
     dt = _fields()["control_dt"].copy()
     dt[[0, 5]] = 0.0
-    assert _episode(control_dt=dt).control_dt[5] == 0.0
+    # control_t is the time at the end of each step, so it repeats over a zero-length step
+    assert _episode(control_dt=dt, control_t=np.cumsum(dt)).control_dt[5] == 0.0
 
 
 @pytest.mark.parametrize(
