@@ -376,8 +376,17 @@ def _is_text(head: bytes) -> bool:
     return b"\x00" not in head
 
 
-def load_episode(path: str | os.PathLike) -> Episode:
-    """Read and validate an episode file; errors name the file and the field."""
+def load_episode(path: str | os.PathLike, *, invalid_readings: str = "error") -> Episode:
+    """Read and validate an episode file; errors name the file and the field.
+
+    ``invalid_readings``: what to do with non-finite or implausible odometry and observations
+    (``error`` or ``drop``; see :mod:`hybridslam.readings`). With ``drop`` the episode's
+    ``meta["invalid_readings"]`` holds the counts (:class:`hybridslam.readings.ReadingsReport`)
+    and ``meta["odometry_cov_scale"]`` the variance factor of each bridged step (a list of
+    ``[step, factor]``), which a filter should apply to that step's odometry covariance.
+    """
+    from .readings import clean_readings
+
     path = os.fspath(path)
     _sniff(path)
     try:
@@ -405,6 +414,11 @@ def load_episode(path: str | os.PathLike) -> Episode:
                                f"object, got a JSON {type(meta).__name__}")
     known = set(_REQUIRED) | set(_OPTIONAL)
     kw = {name: value for name, value in contents.items() if name in known}
+    kw, scale, report = clean_readings(kw, invalid_readings, where=f"episode file '{path}'")
+    if invalid_readings != "error":
+        meta = {**meta, "invalid_readings": report.as_dict(),
+                "odometry_cov_scale": [[int(k), float(scale[k])]
+                                       for k in np.flatnonzero(scale != 1.0)]}
     try:
         return Episode(**kw, meta=meta)
     except EpisodeError as err:
