@@ -24,6 +24,7 @@ variant's ``odometry_cov_scale`` / ``observation_cov_scale`` multiply on top.
 
 from __future__ import annotations
 
+import logging
 import math
 import typing
 from collections.abc import Iterable
@@ -46,6 +47,7 @@ from ..sim.odometry import NoiseConfig
 from ..sim.robot import RobotConfig
 from ..sim.sensor import SensorConfig
 from ..sim.simulate import SimConfig
+from ..sim.world_checks import check_world
 from ..sim.worlds import WorldSpec, load_world
 from .sources import dataset_selected
 
@@ -240,6 +242,7 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
     replay takes its estimator noise from (see :class:`EstimatorNoise`).
     """
     seed = check_int("config", "seed", cfg.seed, lo=0)
+    robot = from_mapping(RobotConfig, _plain(cfg.robot))
     episode = None if cfg.episode in (None, "") else Path(str(cfg.episode)).expanduser()
     n = _plain(cfg.noise)
     filter_keys = [k for k in n if k.startswith("filter_")]
@@ -286,10 +289,10 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         seed=seed,
         episode=episode,
         dataset=dataset,
-        world=None if (episode is not None or dataset is not None) else load_world(
-            _plain(cfg.world)
+        world=None if (episode is not None or dataset is not None) else checked_world(
+            _plain(cfg.world), robot
         ),
-        robot=from_mapping(RobotConfig, _plain(cfg.robot)),
+        robot=robot,
         sensor=sensor,
         noise=noise,
         sim=sim,
@@ -301,6 +304,15 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         plots=bool(cfg.plots),
         record_weights=_record_weights(cfg, filter_config),
     )
+
+
+def checked_world(mapping: dict, robot: RobotConfig) -> WorldSpec:
+    """The world node as a :class:`WorldSpec`, checked for collisions before any simulation
+    (:func:`testbed.sim.world_checks.check_world`: errors raise, warnings go to the log)."""
+    world = load_world(mapping)
+    for message in check_world(world, robot):
+        logging.getLogger(__name__).warning(message)
+    return world
 
 
 def _record_weights(cfg, filter_config) -> bool:

@@ -117,22 +117,48 @@ def world_names() -> list[str]:
 
 
 def _read_yaml(path: Path) -> dict:
+    """A world file as a plain mapping, read with ``yaml.safe_load`` only: a world file is data
+    (no Python tags, no Hydra directives; see ``docs/testbed.md``). Errors are one line naming
+    the file and, for syntax errors and undecodable bytes, the line."""
     import yaml
 
     try:
-        text = path.read_text()
+        raw = path.read_bytes()
     except FileNotFoundError as err:
         raise ConfigError(f"world file '{path}' does not exist") from err
     except OSError as err:
         raise ConfigError(f"world file '{path}' cannot be read: {err}") from err
     try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        line = raw[: err.start].count(b"\n") + 1
+        raise ConfigError(f"world file '{path}', line {line}: not UTF-8 text (byte "
+                          f"{raw[err.start]:#04x} at offset {err.start}); a world file is YAML"
+                          ) from err
+    if "\x00" in text:
+        line = text[: text.index("\x00")].count("\n") + 1
+        raise ConfigError(f"world file '{path}', line {line}: holds a NUL byte; a world file "
+                          "is YAML text")
+    for number, line_text in enumerate(text.splitlines(), start=1):
+        if line_text.lstrip().startswith("# @package") or line_text.lstrip().startswith(
+                "#@package"):
+            raise ConfigError(f"world file '{path}', line {number}: a world file is data and "
+                              "must not carry Hydra directives ('# @package ...')")
+    try:
         data = yaml.safe_load(text)
     except yaml.YAMLError as err:
-        raise ConfigError(f"world file '{path}' is not valid YAML: {err}") from err
+        mark = getattr(err, "problem_mark", None) or getattr(err, "context_mark", None)
+        where = f", line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(err, "problem", None) or str(err).splitlines()[0]
+        raise ConfigError(f"world file '{path}'{where}: not valid YAML: {problem}") from err
     if not isinstance(data, Mapping):
         raise ConfigError(
             f"world file '{path}' must hold a YAML mapping, got {type(data).__name__}"
         )
+    directives = sorted({"defaults", "hydra"} & set(map(str, data)))
+    if directives:
+        raise ConfigError(f"world file '{path}': key(s) {', '.join(map(repr, directives))} are "
+                          "Hydra directives; a world file is data (landmarks, waypoints, ...)")
     return dict(data)
 
 
@@ -239,10 +265,12 @@ def _from_dict(data: dict, where: str, src: str) -> WorldSpec:
     if generated:
         lm_rng = np.random.default_rng(np.random.SeedSequence(generator["seed"]).spawn(2)[1])
         path = np.vstack([start[:2], waypoints, waypoints[:1]])
-        landmarks = random_landmarks(
-            generator["n_landmarks"], generator["area"], lm_rng, path=path,
-            clearance=generator["clearance"], min_separation=generator["min_separation"],
-        )
+        with _placement_bar(generator["n_landmarks"]) as bar:
+            landmarks = random_landmarks(
+                generator["n_landmarks"], generator["area"], lm_rng, path=path,
+                clearance=generator["clearance"], min_separation=generator["min_separation"],
+                progress=lambda done, n: bar.update(done - bar.n),
+            )
     else:
         landmarks = _points(data["landmarks"], "landmarks", where, allow_empty=True)
 
@@ -282,6 +310,15 @@ def _generator_params(data: dict, where: str) -> dict:
     return g
 
 
+def _placement_bar(n: int):
+    """A tqdm bar on stderr that shows only once placement has taken a second (``delay``) and
+    only on a terminal (``disable=None``)."""
+    from tqdm import tqdm
+
+    return tqdm(total=n, desc="placing landmarks", unit="landmark", delay=1.0, disable=None,
+                leave=False)
+
+
 def _segment_distance(points: np.ndarray, path: np.ndarray) -> np.ndarray:
     """Distance from each of ``points`` (P, 2) to the polyline ``path`` (S+1, 2) [m]."""
     a, b = path[:-1], path[1:]
@@ -293,17 +330,45 @@ def _segment_distance(points: np.ndarray, path: np.ndarray) -> np.ndarray:
 
 
 def random_landmarks(n, area, rng: np.random.Generator, *, path=None, clearance=3.0,
-                     min_separation=2.0) -> np.ndarray:
+                     min_separation=2.0, progress=None) -> np.ndarray:
     """``n`` landmarks uniform in the rectangle ``area = [width, height]`` centred on the origin.
 
     Candidates closer than ``clearance`` [m] to the polyline ``path`` (P, 2) (so the robot's
     route stays clear) or than ``min_separation`` [m] to an accepted landmark are rejected.
 
+    The placement is sequential (random sequential adsorption): each round draws
+    ``max(2 (n - placed), 16)`` candidates and accepts them in order, each unless it lies
+    closer than ``min_separation`` to one accepted before it. The conflicts are found with KD
+    trees (:class:`scipy.spatial.cKDTree`) and the greedy pass only walks the candidate list,
+    so that 100 000 landmarks take seconds; the accepted set is the same, bit for bit, as that
+    of a pairwise loop over the candidates (``tests/golden/world_placements.json``).
+
+    Parameters
+    ----------
+    progress : callable(placed, n), optional
+        Called after each round.
+
     Returns
     -------
     (n, 2) [m]
+
+    Raises
+    ------
+    ConfigError
+        The disks of diameter ``min_separation`` cannot fit in the area at all, or 50 rounds
+        did not place them.
     """
+    from scipy.spatial import cKDTree
+
     half = np.asarray(area, dtype=float) / 2
+    sep2 = min_separation**2
+    # n disks of diameter min_separation never fit in the area grown by their radius
+    if n and n * np.pi * sep2 / 4 > (area[0] + min_separation) * (area[1] + min_separation):
+        raise ConfigError(
+            f"cannot place {n} landmarks in an area of {area[0]:g} m x {area[1]:g} m with "
+            f"min_separation {min_separation} m: their disks alone cover more than the area; "
+            f"enlarge 'area' or set 'density' (landmarks/m^2)")
+    radius = min_separation * (1 + 1e-9) + 1e-12  # a superset; the exact test is below
     accepted = np.zeros((0, 2))
     for _ in range(50):
         if accepted.shape[0] >= n:
@@ -311,13 +376,27 @@ def random_landmarks(n, area, rng: np.random.Generator, *, path=None, clearance=
         cand = rng.uniform(-half, half, size=(max(2 * (n - accepted.shape[0]), 16), 2))
         if path is not None and clearance > 0:
             cand = cand[_segment_distance(cand, np.asarray(path, dtype=float)) >= clearance]
-        keep = list(accepted)
-        for c in cand:
-            if len(keep) >= n:
+        blocked = np.zeros(cand.shape[0], dtype=bool)
+        later = _close_pairs(cand, cand, radius, sep2, cKDTree, same=True)
+        if accepted.shape[0] and cand.shape[0]:
+            near = _close_pairs(cand, accepted, radius, sep2, cKDTree)
+            blocked[near[:, 0]] = True
+        # CSR of the conflicts (i, j), i < j: accepting i blocks every later j
+        order = np.argsort(later[:, 0], kind="stable")
+        first, second = later[order, 0], later[order, 1]
+        starts = np.searchsorted(first, np.arange(cand.shape[0] + 1))
+        need = n - accepted.shape[0]
+        take = []
+        for i in range(cand.shape[0]):
+            if len(take) >= need:
                 break
-            if not keep or np.min(np.sum((np.asarray(keep) - c) ** 2, axis=1)) >= min_separation**2:
-                keep.append(c)
-        accepted = np.asarray(keep, dtype=float).reshape(-1, 2)
+            if blocked[i]:
+                continue
+            take.append(i)
+            blocked[second[starts[i]:starts[i + 1]]] = True
+        accepted = np.vstack([accepted, cand[take]])
+        if progress is not None:
+            progress(min(accepted.shape[0], n), n)
     if accepted.shape[0] < n:
         raise ConfigError(
             f"cannot place {n} landmarks in an area of {area[0]:g} m x {area[1]:g} m with "
@@ -325,6 +404,29 @@ def random_landmarks(n, area, rng: np.random.Generator, *, path=None, clearance=
             f"(placed {accepted.shape[0]}); enlarge 'area' or lower 'density'"
         )
     return accepted[:n]
+
+
+def _close_pairs(a: np.ndarray, b: np.ndarray, radius: float, sep2: float, tree_cls, *,
+                 same: bool = False) -> np.ndarray:
+    """Index pairs (i into ``a``, j into ``b``) with ``|a_i - b_j|^2 < sep2``, (P, 2) int.
+
+    With ``same`` (``a is b``) only pairs ``i < j``. The KD tree finds candidates within
+    ``radius`` (slightly above the separation); the squared distance is then computed exactly
+    as the pairwise loop did, ``(bx - ax)^2 + (by - ay)^2``, so rounding decides alike.
+    """
+    if a.shape[0] == 0 or b.shape[0] == 0 or sep2 == 0:
+        return np.zeros((0, 2), dtype=np.intp)
+    ta = tree_cls(a)
+    if same:
+        pairs = ta.query_pairs(radius, output_type="ndarray").astype(np.intp)
+    else:
+        sdm = ta.sparse_distance_matrix(tree_cls(b), radius, output_type="ndarray")
+        pairs = np.column_stack([sdm["i"], sdm["j"]]).astype(np.intp)
+    if pairs.shape[0] == 0:
+        return pairs.reshape(0, 2)
+    d = b[pairs[:, 1]] - a[pairs[:, 0]]
+    d2 = np.sum(d**2, axis=1)
+    return pairs[d2 < sep2]
 
 
 def loop_waypoints(n, area, rng: np.random.Generator) -> np.ndarray:
