@@ -10,6 +10,7 @@ defaults:
   - sim: default
   - variant: ga_pso_fastslam
   - dataset: none
+  - faults: none
   - _self_
 
 # Root of the simulation's noise streams; also the filter's seed.

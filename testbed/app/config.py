@@ -43,6 +43,7 @@ from hybridslam.resampling import get_resampler
 from hybridslam.variants import filter_config_from_mapping
 
 from ..sim.controller import ControllerConfig
+from ..sim.faults import FaultConfig
 from ..sim.odometry import NoiseConfig
 from ..sim.robot import RobotConfig
 from ..sim.sensor import SensorConfig
@@ -98,6 +99,7 @@ RobotSchema = _schema_of(RobotConfig, "RobotSchema")
 SensorSchema = _schema_of(SensorConfig, "SensorSchema")
 SimSchema = _schema_of(SimConfig, "SimSchema")
 ControllerSchema = _schema_of(ControllerConfig, "ControllerSchema")
+FaultsSchema = _schema_of(FaultConfig, "FaultsSchema")
 
 
 @dataclass
@@ -143,6 +145,7 @@ class AppConfig:
     noise: NoiseSchema = field(default_factory=NoiseSchema)
     sim: SimSchema = field(default_factory=SimSchema)
     controller: ControllerSchema = field(default_factory=ControllerSchema)
+    faults: FaultsSchema = field(default_factory=FaultsSchema)
     variant: dict[str, Any] = MISSING
     dataset: dict[str, Any] = field(default_factory=lambda: {"name": "none"})
     seed: int = 0
@@ -213,6 +216,7 @@ class Settings:
     progress: bool | None
     plots: bool
     record_weights: bool
+    faults: FaultConfig | None = None
 
 
 _ODOMETRY_KEYS = {"noise", "noise.v_std", "noise.omega_std"}
@@ -275,6 +279,10 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
     dataset = _plain(cfg.dataset) if dataset_selected(cfg.get("dataset")) else None
     if dataset is not None and episode is not None:
         raise ConfigError("set either episode=PATH or dataset=NAME, not both")
+    faults = from_mapping(FaultConfig, _plain(cfg.faults), "faults") if "faults" in cfg else None
+    if faults is not None and faults.active and (episode is not None or dataset is not None):
+        raise ConfigError("faults are injected into the simulation; a replayed episode or a "
+                          "dataset cannot take them (use faults=none)")
     if episode is None and dataset is None:
         if filter_config is not None and (
             sensor.association == "unknown" and filter_config.association == "known"
@@ -303,6 +311,7 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         progress=cfg.progress,
         plots=bool(cfg.plots),
         record_weights=_record_weights(cfg, filter_config),
+        faults=faults if faults is not None and faults.active else None,
     )
 
 

@@ -172,7 +172,7 @@ def _simulate(s: Settings):
     t0 = time.perf_counter()
     try:
         sim = simulate(s.world, s.robot, s.sensor, s.noise, s.sim, s.seed, estimator=estimator,
-                       progress=bar.callback, controller=s.controller)
+                       progress=bar.callback, controller=s.controller, faults=s.faults)
     finally:
         bar.close()
     result = None
@@ -192,6 +192,8 @@ def _simulate(s: Settings):
         "sensing_wall_s": float(sim.sensing_wall_s),
         "control_wall_s": float(sim.control_wall_s),
     }
+    if sim.faults is not None:
+        extra["faults"] = sim.faults
     return sim.episode, result, extra
 
 

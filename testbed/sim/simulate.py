@@ -36,6 +36,7 @@ from hybridslam.episode import Episode
 from hybridslam.errors import ConfigError
 
 from .controller import ControllerConfig, WaypointController, wheel_speeds
+from .faults import FAULT_STREAM, FaultConfig, FaultInjector
 from .odometry import NoiseConfig, WheelOdometry
 from .robot import RobotConfig
 from .sensor import SensorConfig, scan
@@ -131,6 +132,7 @@ class SimResult:
     sensing_wall_s: float = 0.0
     control_wall_s: float = 0.0
     estimator_wall_s: float = 0.0
+    faults: dict | None = None
 
     @property
     def sim_time_s(self) -> float:
@@ -160,6 +162,7 @@ def simulate(
     *,
     controller: ControllerConfig | None = None,
     urdf_dir: str | os.PathLike | None = None,
+    faults: FaultConfig | None = None,
 ) -> SimResult:
     """Drive ``world``'s waypoints with the robot and record an :class:`Episode`.
 
@@ -181,6 +184,10 @@ def simulate(
         Waypoint follower settings (defaults: 3 m/s, 1 m at-waypoint radius).
     urdf_dir : path, optional
         Where the generated URDF is written (a temporary directory if None).
+    faults : FaultConfig, optional
+        Injected faults (:mod:`testbed.sim.faults`); None or all off: none, and the episode is
+        bit for bit the one without this argument. What they did is in ``SimResult.faults``
+        and ``episode.meta["faults"]``.
     """
     from .world import World  # pybullet is imported only when a simulation runs
 
@@ -193,6 +200,11 @@ def simulate(
     max_steps = int(math.ceil(sim.max_duration_s * sim.control_hz - 1e-9))
     odo_seq, sensor_seq = np.random.SeedSequence(seed).spawn(2)
     sensor_rng = np.random.default_rng(sensor_seq)
+    injector = None
+    if faults is not None and faults.active:
+        injector = FaultInjector(faults, sensor, world.landmark_ids, 1.0 / sim.control_hz,
+                                 np.random.default_rng(np.random.SeedSequence(
+                                     seed, spawn_key=(FAULT_STREAM,))))
 
     tmp = None
     if urdf_dir is None:
@@ -200,7 +212,7 @@ def simulate(
         urdf_dir = tmp.name
     timers = dict(physics=0.0, sensing=0.0, control=0.0, estimator=0.0)
     truth, odometry = [], []
-    obs = {"step": [], "range": [], "bearing": [], "id": []}
+    obs = {"step": [], "range": [], "bearing": [], "id": [], "shown": []}
     contact_steps, touched, arrivals = 0, set(), []
     try:
         with World(sim.physics_hz, sim.control_hz, gui=sim.gui) as w:
@@ -226,9 +238,14 @@ def simulate(
                 w.set_wheel_speeds(*wheel_speeds(v, omega, robot.wheel_radius, robot.track_width))
                 t1 = time.perf_counter()
                 w.step_control()
+                if injector is not None:
+                    injector.after_physics(k, w)
                 t2 = time.perf_counter()
                 pose = w.robot_pose()
                 row = odo.step(w.wheel_angles(), dt)
+                if injector is not None:
+                    row = injector.odometry(k, row)
+                    injector.step()
                 hit = w.landmark_contacts()
                 if hit.size:
                     contact_steps += 1
@@ -245,11 +262,15 @@ def simulate(
                 if (k + 1) % every == 0:
                     ranges, bearings, ids = scan(w, pose, sensor, noise.range_std,
                                                  noise.bearing_std, sensor_rng)
-                    shown = ids if sensor.association == "known" else np.full_like(ids, -1)
+                    reported = ids
+                    if injector is not None:
+                        ranges, bearings, reported, ids = injector.scan(k, ranges, bearings, ids)
+                    shown = reported if sensor.association == "known" else np.full_like(ids, -1)
                     obs["step"].append(np.full(ids.size, k, dtype=np.int64))
                     obs["range"].append(ranges)
                     obs["bearing"].append(bearings)
                     obs["id"].append(ids)
+                    obs["shown"].append(reported)
                     t5 = time.perf_counter()
                     timers["sensing"] += t5 - t4
                     if estimator is not None and ids.size:
@@ -273,11 +294,11 @@ def simulate(
     if progress is not None:
         progress(k_steps, k_steps)
     cat = {
-        key: np.concatenate(v) if v else np.zeros(0, dtype=np.int64 if key in ("step", "id")
+        key: np.concatenate(v) if v else np.zeros(0, dtype=np.int64 if key in ("step", "id", "shown")
                                                   else float)
         for key, v in obs.items()
     }
-    obs_id = cat["id"] if sensor.association == "known" else np.full_like(cat["id"], -1)
+    obs_id = cat["shown"] if sensor.association == "known" else np.full_like(cat["id"], -1)
     meta = {
         "source": "testbed.sim.simulate",
         "world": world.describe(),
@@ -291,6 +312,9 @@ def simulate(
         "waypoints_visited": ctrl.visited,
         "landmark_contacts": contact_steps,
     }
+    fault_report = injector.report() if injector is not None else None
+    if fault_report is not None:
+        meta["faults"] = fault_report
     episode = Episode(
         control_t=dt * np.arange(1, k_steps + 1),
         control_dt=np.full(k_steps, dt),
@@ -320,4 +344,5 @@ def simulate(
         sensing_wall_s=timers["sensing"],
         control_wall_s=timers["control"],
         estimator_wall_s=timers["estimator"],
+        faults=fault_report,
     )
