@@ -294,8 +294,8 @@ def simulate(
     if progress is not None:
         progress(k_steps, k_steps)
     cat = {
-        key: np.concatenate(v) if v else np.zeros(0, dtype=np.int64 if key in ("step", "id", "shown")
-                                                  else float)
+        key: np.concatenate(v) if v else np.zeros(
+            0, dtype=np.int64 if key in ("step", "id", "shown") else float)
         for key, v in obs.items()
     }
     obs_id = cat["shown"] if sensor.association == "known" else np.full_like(cat["id"], -1)
