@@ -24,10 +24,11 @@ def _world(**changes):
 
 
 def test_the_shipped_worlds_pass():
-    for name in ("simple", "random"):
+    for name in ("simple", "random", "webmap"):
         assert check_world(load_world(name)) == []
-    # webmap's landmark 14 stands 1.62 m from the line between two waypoints: a warning only
-    (warning,) = check_world(load_world("webmap"))
+    # webmap's landmark 14 stands 1.62 m from the line between two waypoints, 0.66 m of gap
+    # beside the robot: warned only with a margin above that
+    (warning,) = check_world(load_world("webmap"), margin_m=1.0)
     assert "14 at 1.62 m" in warning
 
 
@@ -55,8 +56,8 @@ def test_overlapping_landmarks():
 def test_a_landmark_on_the_route_is_refused_and_one_near_it_warned():
     with pytest.raises(WorldError, match=r"landmark\(s\) on the route.*0 at 0.50 m"):
         check_world(_world(landmarks=[[15.0, 0.5]]))
-    (warning,) = check_world(_world(landmarks=[[15.0, 1.5]]))
-    assert "1 landmark(s) within" in warning and "0 at 1.50 m" in warning
+    (warning,) = check_world(_world(landmarks=[[15.0, 1.3]]))
+    assert "1 landmark(s) within" in warning and "0 at 1.30 m" in warning
     assert check_world(_world(landmarks=[[15.0, 3.0]])) == []
 
 

@@ -80,7 +80,7 @@ def _list(items) -> str:
 
 
 def check_world(world: WorldSpec, robot: RobotConfig | None = None, *,
-                margin_m: float = 1.0) -> list[str]:
+                margin_m: float = 0.5) -> list[str]:
     """Refuse a world the robot cannot drive; return warnings for landmarks near the route.
 
     Parameters
