@@ -49,7 +49,7 @@ positions and poses             ``|x|, |y| <= 1e7`` m, ``|theta| <= 1e3`` rad
 ==============================  =================================================
 
 and consistency: ``control_t[k] - control_t[k-1] == control_dt[k]`` (to 1e-5 s + 1e-6
-relative), at least one step, time that advances (not all stamps equal), distinct
+relative), at least one step, time that advances when the steps have a duration, distinct
 ``landmark_ids``, ``meta`` a JSON object whose ``config`` (if any) is an object.
 """
 
@@ -264,9 +264,12 @@ def validate(ep: Episode) -> None:
             raise EpisodeError(
                 f"episode fields 'control_dt' and 'control_t' disagree at step {s}: control_dt "
                 f"is {ep.control_dt[s]:.6g} s but control_t advances {gap[s - 1]:.6g} s")
-        if ep.control_t[-1] == ep.control_t[0]:
+        if ep.control_t[-1] == ep.control_t[0] and np.any(ep.control_dt > 0):
+            # steps that claim a duration while the clock stands still (a window of only
+            # zero-length steps is allowed: nothing moves)
             raise EpisodeError(f"episode field 'control_t': all {k} timestamps are equal "
-                               f"({ep.control_t[0]:g} s); the episode spans no time")
+                               f"({ep.control_t[0]:g} s) but control_dt sums to "
+                               f"{ep.control_dt.sum():g} s; the episode spans no time")
     _check_bounds(ep)
     if j:
         if ep.obs_step.min() < 0 or ep.obs_step.max() >= k:

@@ -146,14 +146,17 @@ def clean_readings(arrays: Mapping[str, np.ndarray], policy: str = "error", *,
     bad_obs = (_invalid_observations(rng, brg) if rng.shape == brg.shape
                else np.zeros(rng.shape, dtype=bool))
     if policy == "error":
-        for name, bad, noun in (("odometry", bad_odo, "step"), ("obs_range/obs_bearing",
-                                                                 bad_obs, "row")):
+        for name, bad, noun, values in (
+                ("odometry", bad_odo, "step", odo),
+                ("obs_range/obs_bearing", bad_obs, "row", np.column_stack([rng, brg])
+                 if rng.shape == brg.shape else rng[:, None])):
             if np.any(bad):
                 k = int(np.argmax(bad))
                 raise InvalidReadingError(
                     f"{where}: field '{name}' holds {int(bad.sum())} invalid reading(s) "
                     f"(non-finite, range <= 0 or beyond the physical bounds), the first at "
-                    f"{noun} {k}; pass invalid_readings='drop' to drop and bridge them")
+                    f"{noun} {k}: {values[k].tolist()}; pass invalid_readings='drop' to drop "
+                    "and bridge them")
         return out, np.ones(odo.shape[0]), ReadingsReport(policy)
 
     scale = np.ones(odo.shape[0])

@@ -90,8 +90,15 @@ def test_control_dt_inconsistent_with_control_t():
 
 
 def test_all_timestamps_equal():
+    dt = np.zeros(12)
+    dt[0] = 0.1  # step 0's duration cannot be checked against control_t differences
     with pytest.raises(EpisodeError, match="all 12 timestamps are equal"):
-        _episode(control_t=np.full(12, 3.0), control_dt=np.zeros(12))
+        _episode(control_t=np.full(12, 3.0), control_dt=dt)
+    # stamps that differ from the steps' durations are named at the first step
+    with pytest.raises(EpisodeError, match="disagree at step 1"):
+        _episode(control_t=np.full(12, 3.0), control_dt=np.full(12, 0.1))
+    # a window of zero-length steps only (a real log's repeated stamp) is allowed
+    assert _episode(control_t=np.full(12, 3.0), control_dt=np.zeros(12)).n_steps == 12
 
 
 def test_real_clock_rounding_is_accepted():
@@ -131,7 +138,13 @@ def test_physically_implausible_values(tmp_path, name, row, col, value, match):
     with pytest.raises(EpisodeError, match=match + ".*outside the physical range"):
         _episode(**{name: arr})
     path = _write_npz(tmp_path / "big.npz", **{name: arr})
-    with pytest.raises(EpisodeError, match=r"big\.npz'.*" + match):
+    # readings (odometry, range, bearing) go through hybridslam.readings on load
+    if name in ("odometry", "obs_range", "obs_bearing"):
+        field = "odometry" if name == "odometry" else "obs_range/obs_bearing"
+        file_match = f"'{field}' holds 1 invalid reading.*at (step|row) {row}"
+    else:
+        file_match = match
+    with pytest.raises(EpisodeError, match=r"big\.npz'.*" + file_match):
         load_episode(path)
 
 
