@@ -18,12 +18,11 @@ import os
 import sys
 from pathlib import Path
 
-import yaml
-
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from bench_variants import ROOT, VARIANTS, webmap_episode  # noqa: E402
+from bench_variants import VARIANTS, webmap_episode  # noqa: E402
 
 from hybridslam.variants import run_variant  # noqa: E402
+from testbed.app.sources import variant_spec
 
 SIZES = (2, 100, 1000)
 
@@ -41,7 +40,7 @@ def main(argv=None) -> int:
           "a / t(100) |")
     print("|---|---|---|---|---|---|---|")
     for name in args.variants:
-        spec = yaml.safe_load((ROOT / "conf" / "variant" / f"{name}.yaml").read_text())
+        spec = variant_spec(name)
         t = {}
         for m in SIZES:
             t[m] = min(run_variant(ep, {**spec, "particles": m}, 0).filter_wall_s

@@ -20,6 +20,7 @@ import yaml
 
 from hybridslam.synthetic import simulate_episode
 from hybridslam.variants import run_variant
+from testbed.app.sources import variant_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 VARIANTS = ["fastslam1", "fastslam2", "ga_fastslam", "pso_fastslam", "ga_pso_fastslam",
@@ -38,7 +39,7 @@ def bench(variants, particles, repeats, seed=0):
     ep = webmap_episode(seed)
     specs = {}
     for name in variants:
-        spec = yaml.safe_load((ROOT / "conf" / "variant" / f"{name}.yaml").read_text())
+        spec = variant_spec(name)
         specs[name] = spec
     best = {}
     for _ in range(repeats):

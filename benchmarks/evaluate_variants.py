@@ -49,8 +49,9 @@ DEFAULT_VARIANTS = [
 
 # --- variants -------------------------------------------------------------------------------
 def _load(name):
-    with open(VARIANTS / f"{name}.yaml") as fh:
-        return yaml.safe_load(fh)
+    from testbed.app.sources import variant_spec as composed
+
+    return composed(name)
 
 
 def _derived(name):

@@ -11,6 +11,7 @@ defaults:
   - controller: default
   - variant: ga_pso_fastslam
   - dataset: none
+  - faults: none
   - _self_
 
 # The top-level keys (defaults in testbed.app.config.AppConfig, listed in docs/app.md):

@@ -196,7 +196,8 @@ class OnlineRun:
             landmark_cov=lm_cov,
             particles=self.config.particles,
             filter_wall_s=self.filter_wall_s,
-            total_wall_s=total_wall_s,
+            # the caller's total so far, plus this call's own time
+            total_wall_s=total_wall_s + (time.perf_counter() - t0),
             extras=extras,
             records=records,
             summary=summary,

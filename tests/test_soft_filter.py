@@ -16,7 +16,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from hybridslam.errors import ConfigError
 from hybridslam.evaluation import evaluate
@@ -26,13 +25,14 @@ from hybridslam.runner import OnlineRun, run_filter
 from hybridslam.soft import GAStage, PSOStage, build_stages, weights_record_arrays
 from hybridslam.synthetic import simulate_episode, square_world
 from hybridslam.variants import filter_config_from_mapping
+from testbed.app.sources import variant_spec
 
 VARIANT_DIR = Path(__file__).resolve().parents[1] / "conf" / "variant"
 SOFT_VARIANTS = ["ga_fastslam", "pso_fastslam", "ga_pso_fastslam", "ga_pso_fastslam_c"]
 
 
 def _variant(name, particles=None, **changes):
-    spec = yaml.safe_load((VARIANT_DIR / f"{name}.yaml").read_text())
+    spec = variant_spec(name)
     if particles is not None:
         spec["particles"] = particles
     spec.update(changes)

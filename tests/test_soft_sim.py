@@ -10,11 +10,11 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from hybridslam.evaluation import evaluate
 from hybridslam.variants import run_variant
 from testbed.app.paths import world_path
+from testbed.app.sources import variant_spec
 from testbed.sim.simulate import NoiseConfig, RobotConfig, SensorConfig, SimConfig, simulate
 from testbed.sim.worlds import load_world
 
@@ -30,7 +30,7 @@ def episode():
 
 
 def _run(episode, name, seed=0):
-    spec = yaml.safe_load((VARIANT_DIR / f"{name}.yaml").read_text())
+    spec = variant_spec(name)
     spec["particles"] = 50
     return evaluate(run_variant(episode, spec, seed), episode)
 

@@ -36,6 +36,7 @@ the estimator assumes is :mod:`testbed.app.noise`.
 from __future__ import annotations
 
 import dataclasses
+import logging
 import typing
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass, field, fields, make_dataclass
@@ -56,10 +57,12 @@ from hybridslam.resampling import get_resampler
 from hybridslam.variants import filter_config_from_mapping
 
 from ..sim.controller import ControllerConfig
+from ..sim.faults import FaultConfig
 from ..sim.odometry import NoiseConfig
 from ..sim.robot import RobotConfig
 from ..sim.sensor import SensorConfig
 from ..sim.simulate import SimConfig
+from ..sim.world_checks import check_world
 from ..sim.worlds import WorldSpec, load_world
 from .noise import EstimatorNoise, FilterNoiseOptions, noise_overridden
 from .paths import conf_dir
@@ -109,6 +112,7 @@ DATASET_SCHEMAS = {
     name: schema_of(f"{cls.__name__}Schema", cls, extra=(("name", str, field(default=name)),))
     for name, cls in DATASETS.items()
 }
+FaultsSchema = schema_of("FaultsSchema", FaultConfig)
 
 
 def _variant_field(f: dataclasses.Field):
@@ -180,6 +184,7 @@ class AppConfig:
     noise: NoiseSchema = field(default_factory=NoiseSchema)
     sim: SimSchema = field(default_factory=SimSchema)
     controller: ControllerSchema = field(default_factory=ControllerSchema)
+    faults: FaultsSchema = field(default_factory=FaultsSchema)
     variant: Any = MISSING  # one of VARIANT_SCHEMAS, by the variant file's defaults list
     dataset: dict[str, Any] = field(default_factory=lambda: {"name": "none"})
     seed: int = 0
@@ -215,6 +220,7 @@ class Settings:
     record_weights: bool
     animation: Any = None  # AnimationOptions, or None: no animation
     record_rerun: bool = False
+    faults: FaultConfig | None = None
 
     @property
     def mode(self) -> str:
@@ -238,6 +244,7 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
     replay takes its estimator noise from (see :class:`EstimatorNoise`).
     """
     seed = check_int("config", "seed", cfg.seed, lo=0)
+    robot = from_mapping(RobotConfig, _plain(cfg.robot))
     episode = None if cfg.episode in (None, "") else Path(str(cfg.episode)).expanduser()
     n = _plain(cfg.noise)
     filter_keys = {f.name for f in fields(FilterNoiseOptions)}
@@ -264,6 +271,10 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
     dataset = _plain(cfg.dataset) if dataset_selected(cfg.get("dataset")) else None
     if dataset is not None and episode is not None:
         raise ConfigError("set either episode=PATH or dataset=NAME, not both")
+    faults = from_mapping(FaultConfig, _plain(cfg.faults), "faults") if "faults" in cfg else None
+    if faults is not None and faults.active and (episode is not None or dataset is not None):
+        raise ConfigError("faults are injected into the simulation; a replayed episode or a "
+                          "dataset cannot take them (use faults=none)")
     if episode is None and dataset is None:
         if filter_config is not None and (
             sensor.association == "unknown" and filter_config.association == "known"
@@ -278,10 +289,10 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         seed=seed,
         episode=episode,
         dataset=dataset,
-        world=None if (episode is not None or dataset is not None) else load_world(
-            _plain(cfg.world)
+        world=None if (episode is not None or dataset is not None) else checked_world(
+            _plain(cfg.world), robot
         ),
-        robot=from_mapping(RobotConfig, _plain(cfg.robot)),
+        robot=robot,
         sensor=sensor,
         noise=noise,
         sim=sim,
@@ -295,6 +306,7 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         record_weights=_record_weights(cfg, filter_config),
         animation=_plots(cfg.plots, filter_config, check_variant=True)[1],
         record_rerun=_record_rerun(cfg, filter_config),
+        faults=faults if faults is not None and faults.active else None,
     )
 
 
@@ -334,6 +346,15 @@ def _record_rerun(cfg, filter_config) -> bool:
 
     require_rerun()
     return True
+
+
+def checked_world(mapping: dict, robot: RobotConfig) -> WorldSpec:
+    """The world node as a :class:`WorldSpec`, checked for collisions before any simulation
+    (:func:`testbed.sim.world_checks.check_world`: errors raise, warnings go to the log)."""
+    world = load_world(mapping)
+    for message in check_world(world, robot):
+        logging.getLogger(__name__).warning(message)
+    return world
 
 
 def _record_weights(cfg, filter_config) -> bool:

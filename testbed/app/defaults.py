@@ -30,6 +30,7 @@ def _groups():
                                         "testbed.app.noise.FilterNoiseOptions")
     yield "sim", config.SimSchema, "testbed.sim.simulate.SimConfig"
     yield "controller", config.ControllerSchema, "testbed.sim.controller.ControllerConfig"
+    yield "faults", config.FaultsSchema, "testbed.sim.faults.FaultConfig"
     for name, schema in config.DATASET_SCHEMAS.items():
         cls = config.DATASETS[name]
         yield f"dataset={name}", schema, f"hybridslam.datasets.{cls.__name__}"

@@ -39,7 +39,8 @@ from ..sim.estimator import ClosedLoopEstimator
 from .noise import assumed_noise
 from .progress import Bar, progress_enabled
 
-__all__ = ["SOURCES", "Sourced", "dataset_config", "dataset_selected", "episode_from_dataset"]
+__all__ = ["SOURCES", "Sourced", "dataset_config", "dataset_selected", "episode_from_dataset",
+           "variant_spec"]
 
 # what a replay reports of the recording's closed-loop outcome, when the simulator recorded one
 REPLAYED_META = ("waypoints_reached", "waypoints_visited", "landmark_contacts")
@@ -96,7 +97,7 @@ def from_simulation(s, collect=()) -> Sourced:
     t0 = time.perf_counter()
     try:
         sim = simulate(s.world, s.robot, s.sensor, s.noise, s.sim, s.seed, estimator=estimator,
-                       progress=bar.callback, controller=s.controller)
+                       progress=bar.callback, controller=s.controller, faults=s.faults)
     finally:
         bar.close()
     result = None
@@ -116,6 +117,8 @@ def from_simulation(s, collect=()) -> Sourced:
         "sensing_wall_s": float(sim.sensing_wall_s),
         "control_wall_s": float(sim.control_wall_s),
     }
+    if sim.faults is not None:
+        extra["faults"] = sim.faults
     return Sourced(sim.episode, result, extra, s.world.name, s.sim.steer_by, recorded=False)
 
 
@@ -164,10 +167,7 @@ def _plain(cfg) -> dict:
     return {str(k): v for k, v in cfg.items()}
 
 
-def dataset_config(name: str, *overrides: str) -> dict:
-    """The ``dataset`` node Hydra composes for ``dataset=NAME`` and ``overrides`` (e.g.
-    ``"dataset.robot=2"``), as a plain dict: the group file over its schema, for scripts and
-    tests that load a dataset as the app would. An unset required value stays ``"???"``."""
+def _composed(group: str, name: str, overrides) -> dict:
     from hydra import compose, initialize_config_dir
     from omegaconf import OmegaConf
 
@@ -176,9 +176,24 @@ def dataset_config(name: str, *overrides: str) -> dict:
 
     register_schemas()
     with initialize_config_dir(version_base="1.3", config_dir=str(conf_dir()),
-                               job_name="dataset_config"):
-        cfg = compose(config_name="config", overrides=[f"dataset={name}", *overrides])
-    return dict(OmegaConf.to_container(cfg.dataset))
+                               job_name=f"{group}_config"):
+        cfg = compose(config_name="config", overrides=[f"{group}={name}", *overrides])
+    return dict(OmegaConf.to_container(cfg[group]))
+
+
+def dataset_config(name: str, *overrides: str) -> dict:
+    """The ``dataset`` node Hydra composes for ``dataset=NAME`` and ``overrides`` (e.g.
+    ``"dataset.robot=2"``), as a plain dict: the group file over its schema, for scripts and
+    tests that load a dataset as the app would. An unset required value stays ``"???"``."""
+    return _composed("dataset", name, overrides)
+
+
+def variant_spec(name: str, *overrides: str) -> dict:
+    """The variant mapping Hydra composes for ``variant=NAME`` and ``overrides`` (e.g.
+    ``"variant.particles=20"``): ``conf/variant/NAME.yaml`` over its schema, as a plain dict
+    for :func:`hybridslam.variants.run_variant` (scripts and tests run a variant as the app
+    would)."""
+    return _composed("variant", name, overrides)
 
 
 def dataset_selected(cfg) -> bool:
