@@ -10,6 +10,8 @@ defaults:
   - sim: default
   - variant: ga_pso_fastslam
   - dataset: none
+  - task: waypoints
+  - planner: rrtstar
   - _self_
 
 # Root of the simulation's noise streams; also the filter's seed.

@@ -47,6 +47,8 @@ from ..sim.robot import RobotConfig
 from ..sim.sensor import SensorConfig
 from ..sim.simulate import SimConfig
 from ..sim.worlds import WorldSpec, load_world
+from ..nav.navigator import NavigateConfig
+from ..nav.planner import PlannerConfig
 from .sources import dataset_selected
 
 __all__ = [
@@ -96,6 +98,8 @@ RobotSchema = _schema_of(RobotConfig, "RobotSchema")
 SensorSchema = _schema_of(SensorConfig, "SensorSchema")
 SimSchema = _schema_of(SimConfig, "SimSchema")
 ControllerSchema = _schema_of(ControllerConfig, "ControllerSchema")
+PlannerSchema = _schema_of(PlannerConfig, "PlannerSchema")
+TASKS = ("waypoints", "navigate")
 
 
 @dataclass
@@ -148,6 +152,8 @@ class AppConfig:
     progress: bool | None = None
     plots: bool = True
     record: RecordSchema = field(default_factory=lambda: RecordSchema())
+    task: dict[str, Any] = field(default_factory=lambda: {"name": "waypoints"})
+    planner: PlannerSchema = field(default_factory=PlannerSchema)
 
 
 @dataclass(frozen=True)
@@ -211,6 +217,8 @@ class Settings:
     progress: bool | None
     plots: bool
     record_weights: bool
+    task: NavigateConfig | None = None
+    planner: PlannerConfig | None = None
 
 
 _ODOMETRY_KEYS = {"noise", "noise.v_std", "noise.omega_std"}
@@ -300,7 +308,25 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         progress=cfg.progress,
         plots=bool(cfg.plots),
         record_weights=_record_weights(cfg, filter_config),
+        task=_navigate_task(cfg, episode is not None or dataset is not None),
+        planner=from_mapping(PlannerConfig, _plain(cfg.planner)) if "planner" in cfg else None,
     )
+
+
+def _navigate_task(cfg, recorded: bool) -> NavigateConfig | None:
+    """``task``: None for ``waypoints``, the checked :class:`NavigateConfig` for ``navigate``."""
+    task = _plain(cfg.task) if "task" in cfg else {"name": "waypoints"}
+    name = task.pop("name", "waypoints")
+    if name not in TASKS:
+        raise ConfigError(f"task.name {name!r} is not one of {', '.join(TASKS)}")
+    if name == "waypoints":
+        if task:
+            raise ConfigError(f"task=waypoints takes no keys, got {', '.join(sorted(task))}")
+        return None
+    if recorded:
+        raise ConfigError("task=navigate plans in a simulation; it cannot replay an episode "
+                          "or a dataset")
+    return from_mapping(NavigateConfig, task)
 
 
 def _record_weights(cfg, filter_config) -> bool:

@@ -45,6 +45,8 @@ SUMMARY_KEYS = (
     ("nees_pose_mean", "{:.3g}"), ("nees_pose_median", "{:.3g}"), ("neff_mean", "{:.1f}"),
     ("resamples", "{:d}"),
     ("ancestors_final", "{:d}"), ("waypoints_reached", "{}"), ("landmark_contacts", "{}"),
+    ("goals_reached", "{:d}"), ("collision_events", "{:d}"), ("min_clearance_m", "{:.2f}"),
+    ("path_length_ratio", "{:.3f}"), ("replans", "{:d}"), ("planning_wall_s", "{:.2f}"),
     ("physics_wall_s", "{:.2f}"), ("sensing_wall_s", "{:.2f}"), ("filter_wall_s", "{:.2f}"),
     ("total_wall_s", "{:.2f}"),
 )
@@ -168,11 +170,16 @@ def _simulate(s: Settings):
         _, (odo_cov, obs_cov), _ = assumed_noise(s)
         estimator = ClosedLoopEstimator(s.filter_config, s.world.start_pose, odo_cov, obs_cov,
                                         s.seed)
+    navigator, sim_cfg = None, s.sim
+    if s.task is not None:  # task=navigate (testbed/app/navigation.py)
+        from .navigation import limited_sim, make_navigator
+
+        navigator, sim_cfg = make_navigator(s, estimator), limited_sim(s)
     bar = _Bar(_progress_enabled(s.progress), _expected_steps(s), f"simulating {s.world.name}")
     t0 = time.perf_counter()
     try:
-        sim = simulate(s.world, s.robot, s.sensor, s.noise, s.sim, s.seed, estimator=estimator,
-                       progress=bar.callback, controller=s.controller)
+        sim = simulate(s.world, s.robot, s.sensor, s.noise, sim_cfg, s.seed, estimator=estimator,
+                       progress=bar.callback, controller=s.controller, navigator=navigator)
     finally:
         bar.close()
     result = None
@@ -192,6 +199,10 @@ def _simulate(s: Settings):
         "sensing_wall_s": float(sim.sensing_wall_s),
         "control_wall_s": float(sim.control_wall_s),
     }
+    if navigator is not None:
+        from .navigation import navigation_results
+
+        extra.update(navigation_results(navigator, sim, s))
     return sim.episode, result, extra
 
 
@@ -287,6 +298,7 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         "steer_by": steer_by,
     }
     metrics.update(evaluate(result, episode))
+    nav_record = extra.pop("_nav", None)
     metrics.update(extra)
     metrics.update({
         "estimator_noise_source": sources,
@@ -300,6 +312,12 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         _write_weights(out, result, s.plots)
     if s.plots:
         _write_plots(out, result, episode, s, metrics)
+    if nav_record is not None:
+        from .navigation import write_navigation
+
+        write_navigation(out, nav_record, episode, s.world, s.plots,
+                         f"{metrics['variant']} navigating {metrics['world']} "
+                         f"(seed {metrics['seed']}, steer by {steer_by})")
     print(_summary(metrics, out))
     return metrics
 

@@ -94,13 +94,13 @@ class PlannerConfig:
     """
 
     planner: str = "rrtstar"
-    iterations: int = 1500
+    iterations: int = 800
     time_limit_s: float | None = None
     range: float = 4.0
     goal_bias: float = 0.05
     k_sigma: float = 2.0
     robot_radius: float | None = None
-    replan_period_s: float = 5.0
+    replan_period_s: float = 8.0
     jump_m: float = 1.0
     margin_m: float = 10.0
     goal_threshold: float = 0.25

@@ -131,6 +131,7 @@ class SimResult:
     sensing_wall_s: float = 0.0
     control_wall_s: float = 0.0
     estimator_wall_s: float = 0.0
+    contact_log: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     @property
     def sim_time_s(self) -> float:
@@ -160,6 +161,7 @@ def simulate(
     *,
     controller: ControllerConfig | None = None,
     urdf_dir: str | os.PathLike | None = None,
+    navigator=None,
 ) -> SimResult:
     """Drive ``world``'s waypoints with the robot and record an :class:`Episode`.
 
@@ -181,6 +183,11 @@ def simulate(
         Waypoint follower settings (defaults: 3 m/s, 1 m at-waypoint radius).
     urdf_dir : path, optional
         Where the generated URDF is written (a temporary directory if None).
+    navigator : object, optional
+        Drives instead of the waypoint controller (``task=navigate``,
+        :class:`testbed.nav.navigator.Navigator`): the same ``command(pose)``, ``target``,
+        ``visited``, ``total`` and ``done``, and ``observed(ids)`` after every scan (the true
+        ids of what it saw).
     """
     from .world import World  # pybullet is imported only when a simulation runs
 
@@ -201,7 +208,7 @@ def simulate(
     timers = dict(physics=0.0, sensing=0.0, control=0.0, estimator=0.0)
     truth, odometry = [], []
     obs = {"step": [], "range": [], "bearing": [], "id": []}
-    contact_steps, touched, arrivals = 0, set(), []
+    contact_steps, touched, arrivals, contact_log = 0, set(), [], []
     try:
         with World(sim.physics_hz, sim.control_hz, gui=sim.gui) as w:
             w.build(world, robot, urdf_dir)
@@ -215,7 +222,8 @@ def simulate(
                                 robot.encoder_ticks_per_rev, noise.v_std, noise.omega_std,
                                 np.random.default_rng(odo_seq))
             odo.reset(w.wheel_angles())
-            ctrl = WaypointController(world.waypoints, world.loops, controller, dt)
+            ctrl = navigator if navigator is not None else WaypointController(
+                world.waypoints, world.loops, controller, dt)
             steer = pose = initial_pose
             for k in range(max_steps):
                 t0 = time.perf_counter()
@@ -230,6 +238,7 @@ def simulate(
                 pose = w.robot_pose()
                 row = odo.step(w.wheel_angles(), dt)
                 hit = w.landmark_contacts()
+                contact_log.append(bool(hit.size))
                 if hit.size:
                     contact_steps += 1
                     touched.update(int(i) for i in hit)
@@ -252,6 +261,8 @@ def simulate(
                     obs["id"].append(ids)
                     t5 = time.perf_counter()
                     timers["sensing"] += t5 - t4
+                    if navigator is not None:
+                        navigator.observed(ids)
                     if estimator is not None and ids.size:
                         estimator.update(ranges.copy(), bearings.copy(), shown.copy())
                     t4 = t5
@@ -320,4 +331,5 @@ def simulate(
         sensing_wall_s=timers["sensing"],
         control_wall_s=timers["control"],
         estimator_wall_s=timers["estimator"],
+        contact_log=np.asarray(contact_log, dtype=bool),
     )

@@ -53,7 +53,7 @@ WORLD_CONF_DIR = _world_conf_dir()
 
 _COMMON_KEYS = {
     "name", "landmarks", "landmark_ids", "waypoints", "loops", "landmark_radius",
-    "landmark_height", "start_pose",
+    "landmark_height", "start_pose", "goals",
 }
 _GENERATOR_KEYS = {
     "n_landmarks", "seed", "area", "density", "n_waypoints", "clearance", "min_separation",
@@ -84,6 +84,8 @@ class WorldSpec:
         The file the spec came from, or ``"<mapping>"``.
     generator : dict or None
         The generator parameters of a random world (seed, area, ...), for provenance.
+    goals : (G, 2) [m] or None
+        Goals of ``task=navigate`` (file key ``goals``; a ``kind: forest`` world makes them).
     """
 
     name: str
@@ -96,6 +98,7 @@ class WorldSpec:
     start_pose: np.ndarray
     source: str = "<mapping>"
     generator: dict | None = None
+    goals: np.ndarray | None = None
 
     @property
     def n_landmarks(self) -> int:
@@ -108,7 +111,7 @@ class WorldSpec:
             "n_waypoints": int(self.waypoints.shape[0]), "loops": self.loops,
             "landmark_radius": self.landmark_radius, "landmark_height": self.landmark_height,
             "start_pose": [float(v) for v in self.start_pose], "generator": self.generator,
-        }
+        } | ({} if self.goals is None else {"goals": self.goals.tolist()})
 
 
 def world_names() -> list[str]:
@@ -196,6 +199,8 @@ def load_world(spec, *, source: str | None = None, **overrides) -> WorldSpec:
 
 
 def _from_dict(data: dict, where: str, src: str) -> WorldSpec:
+    if data.get("kind") == "forest":
+        return _forest(data, where, src)
     unknown = sorted(set(data) - _COMMON_KEYS - _GENERATOR_KEYS)
     if unknown:
         raise ConfigError(
@@ -256,7 +261,26 @@ def _from_dict(data: dict, where: str, src: str) -> WorldSpec:
             raise ConfigError(f"{where}: key 'landmark_ids' must be {landmarks.shape[0]} "
                               f"distinct integers >= 0, got {data['landmark_ids']!r}")
         ids = ids.astype(np.int64)
-    return WorldSpec(name, landmarks, ids, waypoints, loops, radius, height, start, src, generator)
+    goals = None
+    if data.get("goals") is not None:
+        goals = _points(data["goals"], "goals", where, allow_empty=False)
+    return WorldSpec(name, landmarks, ids, waypoints, loops, radius, height, start, src, generator,
+                     goals)
+
+
+def _forest(data: dict, where: str, src: str) -> WorldSpec:
+    """A ``kind: forest`` world (:mod:`testbed.sim.forest`); its waypoints are its goals."""
+    from .forest import forest_layout
+
+    f = forest_layout(data, where)
+    radius = check_number(where, "landmark_radius", data.get("landmark_radius", 0.3),
+                          lo=0.0, lo_open=True, unit="m")
+    height = check_number(where, "landmark_height", data.get("landmark_height", 2.0),
+                          lo=0.0, lo_open=True, unit="m")
+    n = f["landmarks"].shape[0]
+    return WorldSpec(str(data.get("name") or "forest"), f["landmarks"], np.arange(n),
+                     f["goals"].copy(), check_int(where, "loops", data.get("loops", 1), lo=1),
+                     radius, height, f["start_pose"], src, f["generator"], f["goals"])
 
 
 def _generator_params(data: dict, where: str) -> dict:

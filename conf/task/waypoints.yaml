@@ -1,0 +1,2 @@
+# Drive the world's waypoints `loops` times with the waypoint controller (the default).
+name: waypoints
