@@ -41,14 +41,14 @@ from hybridslam.errors import ConfigError
 from hybridslam.resampling import get_resampler
 from hybridslam.variants import filter_config_from_mapping
 
+from ..nav.navigator import NavigateConfig
+from ..nav.planner import PlannerConfig
 from ..sim.controller import ControllerConfig
 from ..sim.odometry import NoiseConfig
 from ..sim.robot import RobotConfig
 from ..sim.sensor import SensorConfig
 from ..sim.simulate import SimConfig
 from ..sim.worlds import WorldSpec, load_world
-from ..nav.navigator import NavigateConfig
-from ..nav.planner import PlannerConfig
 from .sources import dataset_selected
 
 __all__ = [
