@@ -63,3 +63,9 @@ waypoints:
   - [-83.923676, -64.018692]
   - [-39.375389, -81.464174]
   - [-17.568536, -51.557632]
+# Goals of task=navigate [m]: four far corners of the loop (the waypoint controller ignores them).
+goals:
+  - [85.546729, -45.015576]
+  - [71.216511, 70.560748]
+  - [-97.319315, 41.900312]
+  - [-39.375389, -81.464174]

@@ -290,7 +290,7 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         if sim.steer_by == "estimate" and filter_config is None:
             raise ConfigError(f"sim.steer_by=estimate needs a particle-filter variant, not "
                               f"variant.kind={variant.get('kind')!r}")
-    return Settings(
+    settings = Settings(
         seed=seed,
         episode=episode,
         dataset=dataset,
@@ -311,6 +311,9 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         task=_navigate_task(cfg, episode is not None or dataset is not None),
         planner=from_mapping(PlannerConfig, _plain(cfg.planner)) if "planner" in cfg else None,
     )
+    if settings.task is not None:
+        settings.task.goal_array(settings.world.goals)  # the goals exist and are [x, y] pairs
+    return settings
 
 
 def _navigate_task(cfg, recorded: bool) -> NavigateConfig | None:

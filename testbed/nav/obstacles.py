@@ -98,13 +98,14 @@ class SeenTruthMap:
 
 
 class EstimateMap:
-    """The estimator's current map: ``estimator.map_estimate() -> (ids, means, covs)``."""
+    """The estimator's current map: ``current_map() -> (ids (L,), means (L, 2), covs (L, 2,
+    2))``, a callable over the closed-loop estimator."""
 
-    def __init__(self, estimator):
-        self.estimator = estimator
+    def __init__(self, current_map):
+        self._current = current_map
 
     def observed(self, ids) -> None:  # the estimator gets the scan itself
         pass
 
     def current(self):
-        return self.estimator.map_estimate()
+        return self._current()
