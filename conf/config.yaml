@@ -12,6 +12,8 @@ defaults:
   - variant: ga_pso_fastslam
   - dataset: none
   - faults: none
+  - task: waypoints
+  - planner: rrtstar
   - _self_
 
 # The top-level keys (defaults in testbed.app.config.AppConfig, listed in docs/app.md):

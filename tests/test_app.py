@@ -71,7 +71,8 @@ def load_metrics(folder):
 
 # --- composition and checks ---------------------------------------------------------------------
 # options that only make sense with another setting
-PAIRED = {("sensor", "unknown_association"): ["variant.association=unknown"]}
+PAIRED = {("sensor", "unknown_association"): ["variant.association=unknown"],
+          ("world", "forest"): ["task=navigate"]}
 
 
 @pytest.mark.parametrize("group,option", [(g, o) for g in GROUPS for o in options(g)])

@@ -18,6 +18,8 @@ from hybridslam.datasets import DATASETS, MrclamOptions, load_mrclam
 from testbed.app import config, defaults
 from testbed.app.noise import FilterNoiseOptions
 from testbed.app.paths import conf_dir
+from testbed.nav.navigator import NavigateConfig
+from testbed.nav.planner import PlannerConfig
 from testbed.sim.controller import ControllerConfig
 from testbed.sim.faults import FaultConfig
 from testbed.sim.odometry import NoiseConfig
@@ -36,6 +38,8 @@ GROUPS = {
     "sim": (config.SimSchema, (SimConfig,)),
     "controller": (config.ControllerSchema, (ControllerConfig,)),
     "faults": (config.FaultsSchema, (FaultConfig,)),
+    "planner": (config.PlannerSchema, (PlannerConfig,)),
+    "task=navigate": (config.NavigateSchema, (NavigateConfig,)),
     **{f"dataset={n}": (config.DATASET_SCHEMAS[n], (c,)) for n, c in DATASETS.items()},
 }
 
@@ -73,7 +77,8 @@ def test_every_dataset_loader_has_a_schema_and_a_group_file():
 
 
 def _group_files():
-    for group in ("robot", "sensor", "noise", "sim", "controller", "faults", "dataset"):
+    for group in ("robot", "sensor", "noise", "sim", "controller", "faults", "planner",
+                  "dataset"):
         for path in sorted((CONF / group).glob("*.yaml")):
             yield group, path
 
@@ -93,7 +98,7 @@ def test_group_files_state_only_what_differs_from_the_defaults(group, path):
     assert set(data) <= set(fields), f"{path}: unknown keys {set(data) - set(fields)}"
     restated = {k: v for k, v in data.items() if v == fields[k]}
     assert not restated, f"{path} restates the default(s) {restated}"
-    if path.stem in ("default", "none") and group != "dataset":
+    if path.stem in ("default", "none", "rrtstar") and group != "dataset":
         assert data == {}, f"{path} holds values; defaults live in the dataclass"
 
 

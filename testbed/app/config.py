@@ -56,6 +56,8 @@ from hybridslam.errors import ConfigError
 from hybridslam.resampling import get_resampler
 from hybridslam.variants import filter_config_from_mapping
 
+from ..nav.navigator import NavigateConfig
+from ..nav.planner import PlannerConfig
 from ..sim.controller import ControllerConfig
 from ..sim.faults import FaultConfig
 from ..sim.odometry import NoiseConfig
@@ -113,6 +115,10 @@ DATASET_SCHEMAS = {
     for name, cls in DATASETS.items()
 }
 FaultsSchema = schema_of("FaultsSchema", FaultConfig)
+PlannerSchema = schema_of("PlannerSchema", PlannerConfig)
+NavigateSchema = schema_of("NavigateSchema", NavigateConfig,
+                           extra=(("name", str, field(default="navigate")),))
+TASKS = ("waypoints", "navigate")
 
 
 def _variant_field(f: dataclasses.Field):
@@ -193,6 +199,9 @@ class AppConfig:
     # Any, so that plots=false (tests, sweeps) and plots.animation=true both override it
     plots: Any = field(default_factory=_plots_default)
     record: RecordSchema = field(default_factory=lambda: RecordSchema())
+    # {"name": "waypoints"}, or task=navigate's NavigateSchema (its file's defaults list)
+    task: Any = field(default_factory=lambda: {"name": "waypoints"})
+    planner: PlannerSchema = field(default_factory=PlannerSchema)
 
 
 @dataclass(frozen=True)
@@ -221,6 +230,8 @@ class Settings:
     animation: Any = None  # AnimationOptions, or None: no animation
     record_rerun: bool = False
     faults: FaultConfig | None = None
+    task: NavigateConfig | None = None
+    planner: PlannerConfig | None = None
 
     @property
     def mode(self) -> str:
@@ -285,13 +296,13 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         if sim.steer_by == "estimate" and filter_config is None:
             raise ConfigError(f"sim.steer_by=estimate needs a particle-filter variant, not "
                               f"variant.kind={variant.get('kind')!r}")
-    return Settings(
+    settings = Settings(
         seed=seed,
         episode=episode,
         dataset=dataset,
         world=None if (episode is not None or dataset is not None) else checked_world(
-            _plain(cfg.world), robot
-        ),
+            _plain(cfg.world), robot, route=_plain(cfg).get("task", {}).get("name", "waypoints")
+            == "waypoints"),
         robot=robot,
         sensor=sensor,
         noise=noise,
@@ -307,7 +318,28 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         animation=_plots(cfg.plots, filter_config, check_variant=True)[1],
         record_rerun=_record_rerun(cfg, filter_config),
         faults=faults if faults is not None and faults.active else None,
+        task=_navigate_task(cfg, episode is not None or dataset is not None),
+        planner=from_mapping(PlannerConfig, _plain(cfg.planner)) if "planner" in cfg else None,
     )
+    if settings.task is not None:
+        settings.task.goal_array(settings.world.goals)  # the goals exist and are [x, y] pairs
+    return settings
+
+
+def _navigate_task(cfg, recorded: bool) -> NavigateConfig | None:
+    """``task``: None for ``waypoints``, the checked :class:`NavigateConfig` for ``navigate``."""
+    task = _plain(cfg.task) if "task" in cfg else {"name": "waypoints"}
+    name = task.pop("name", "waypoints")
+    if name not in TASKS:
+        raise ConfigError(f"task.name {name!r} is not one of {', '.join(TASKS)}")
+    if name == "waypoints":
+        if task:
+            raise ConfigError(f"task=waypoints takes no keys, got {', '.join(sorted(task))}")
+        return None
+    if recorded:
+        raise ConfigError("task=navigate plans in a simulation; it cannot replay an episode "
+                          "or a dataset")
+    return from_mapping(NavigateConfig, task)
 
 
 def _plots(node, filter_config=None, check_variant: bool = False):
@@ -348,11 +380,11 @@ def _record_rerun(cfg, filter_config) -> bool:
     return True
 
 
-def checked_world(mapping: dict, robot: RobotConfig) -> WorldSpec:
+def checked_world(mapping: dict, robot: RobotConfig, route: bool = True) -> WorldSpec:
     """The world node as a :class:`WorldSpec`, checked for collisions before any simulation
     (:func:`testbed.sim.world_checks.check_world`: errors raise, warnings go to the log)."""
     world = load_world(mapping)
-    for message in check_world(world, robot):
+    for message in check_world(world, robot, route=route):
         logging.getLogger(__name__).warning(message)
     return world
 
@@ -375,6 +407,7 @@ def register_schemas() -> None:
         cs.store(group="dataset", name=f"{name}_schema", node=schema)
     for kind, schema in VARIANT_SCHEMAS.items():
         cs.store(group="variant", name=f"{kind}_schema", node=schema)
+    cs.store(group="task", name="navigate_schema", node=NavigateSchema)
 
 
 register_schemas()

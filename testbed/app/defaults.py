@@ -31,6 +31,8 @@ def _groups():
     yield "sim", config.SimSchema, "testbed.sim.simulate.SimConfig"
     yield "controller", config.ControllerSchema, "testbed.sim.controller.ControllerConfig"
     yield "faults", config.FaultsSchema, "testbed.sim.faults.FaultConfig"
+    yield "planner", config.PlannerSchema, "testbed.nav.planner.PlannerConfig"
+    yield "task=navigate", config.NavigateSchema, "testbed.nav.navigator.NavigateConfig"
     for name, schema in config.DATASET_SCHEMAS.items():
         cls = config.DATASETS[name]
         yield f"dataset={name}", schema, f"hybridslam.datasets.{cls.__name__}"

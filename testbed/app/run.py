@@ -46,6 +46,8 @@ SUMMARY_KEYS = (
     ("nees_pose_mean", "{:.3g}"), ("nees_pose_median", "{:.3g}"), ("neff_mean", "{:.1f}"),
     ("resamples", "{:d}"),
     ("ancestors_final", "{:d}"), ("waypoints_reached", "{}"), ("landmark_contacts", "{}"),
+    ("goals_reached", "{:d}"), ("collision_events", "{:d}"), ("min_clearance_m", "{:.2f}"),
+    ("path_length_ratio", "{:.3f}"), ("replans", "{:d}"), ("planning_wall_s", "{:.2f}"),
     ("physics_wall_s", "{:.2f}"), ("sensing_wall_s", "{:.2f}"), ("filter_wall_s", "{:.2f}"),
     ("total_wall_s", "{:.2f}"),
 )
@@ -125,7 +127,9 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         "steer_by": src.steer_by,
     }
     metrics.update(evaluate(result, episode))
-    metrics.update(src.extra)
+    extra = dict(src.extra)
+    nav_record = extra.pop("_nav", None)  # task=navigate: what the plot and plans.json need
+    metrics.update(extra)
     metrics.update({
         "estimator_noise_source": sources,
         "estimator_odometry_std": np.sqrt(np.diag(odo_cov)).tolist(),
@@ -138,6 +142,12 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         _write_weights(out, result, s.plots)
     if s.plots:
         _write_plots(out, result, episode, s, metrics)
+    if nav_record is not None:
+        from .navigation import write_navigation
+
+        write_navigation(out, nav_record, episode, s.world, s.plots,
+                         f"{metrics['variant']} navigating {metrics['world']} "
+                         f"(seed {metrics['seed']}, steer by {src.steer_by})")
     if snap is not None:
         viz.write(out, s, result, episode, snap, progress=progress_enabled(s.progress))
     print(_summary(metrics, out))

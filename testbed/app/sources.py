@@ -93,11 +93,17 @@ def from_simulation(s, collect=()) -> Sourced:
         _, (odo_cov, obs_cov), _ = assumed_noise(s)
         estimator = ClosedLoopEstimator(s.filter_config, s.world.start_pose, odo_cov, obs_cov,
                                         s.seed, collect=collect)
+    navigator, sim_cfg = None, s.sim
+    if s.task is not None:  # task=navigate (testbed/app/navigation.py)
+        from .navigation import limited_sim, make_navigator
+
+        navigator, sim_cfg = make_navigator(s, estimator), limited_sim(s)
     bar = Bar(progress_enabled(s.progress), _expected_steps(s), f"simulating {s.world.name}")
     t0 = time.perf_counter()
     try:
-        sim = simulate(s.world, s.robot, s.sensor, s.noise, s.sim, s.seed, estimator=estimator,
-                       progress=bar.callback, controller=s.controller, faults=s.faults)
+        sim = simulate(s.world, s.robot, s.sensor, s.noise, sim_cfg, s.seed, estimator=estimator,
+                       progress=bar.callback, controller=s.controller, faults=s.faults,
+                       navigator=navigator)
     finally:
         bar.close()
     result = None
@@ -119,6 +125,10 @@ def from_simulation(s, collect=()) -> Sourced:
     }
     if sim.faults is not None:
         extra["faults"] = sim.faults
+    if navigator is not None:
+        from .navigation import navigation_results
+
+        extra.update(navigation_results(navigator, sim, s))
     return Sourced(sim.episode, result, extra, s.world.name, s.sim.steer_by, recorded=False)
 
 

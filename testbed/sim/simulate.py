@@ -134,6 +134,7 @@ class SimResult:
     control_wall_s: float = 0.0
     estimator_wall_s: float = 0.0
     faults: dict | None = None
+    contact_log: np.ndarray = field(default_factory=lambda: np.zeros(0, dtype=bool))
 
     @property
     def sim_time_s(self) -> float:
@@ -164,6 +165,7 @@ def simulate(
     controller: ControllerConfig | None = None,
     urdf_dir: str | os.PathLike | None = None,
     faults: FaultConfig | None = None,
+    navigator=None,
 ) -> SimResult:
     """Drive ``world``'s waypoints with the robot and record an :class:`Episode`.
 
@@ -189,6 +191,11 @@ def simulate(
         Injected faults (:mod:`testbed.sim.faults`); None or all off: none, and the episode is
         bit for bit the one without this argument. What they did is in ``SimResult.faults``
         and ``episode.meta["faults"]``.
+    navigator : object, optional
+        Drives instead of the waypoint controller (``task=navigate``,
+        :class:`testbed.nav.navigator.Navigator`): the same ``command(pose)``, ``target``,
+        ``visited``, ``total`` and ``done``, and ``observed(ids)`` after every scan (the true
+        ids of what it saw).
     """
     from .world import World  # pybullet is imported only when a simulation runs
 
@@ -214,7 +221,7 @@ def simulate(
     timers = dict(physics=0.0, sensing=0.0, control=0.0, estimator=0.0)
     truth, odometry = [], []
     obs = {"step": [], "range": [], "bearing": [], "id": [], "shown": []}
-    contact_steps, touched, arrivals = 0, set(), []
+    contact_steps, touched, arrivals, contact_log = 0, set(), [], []
     try:
         with World(sim.physics_hz, sim.control_hz, gui=sim.gui) as w:
             w.build(world, robot, urdf_dir)
@@ -228,7 +235,8 @@ def simulate(
                                 robot.encoder_ticks_per_rev, noise.v_std, noise.omega_std,
                                 np.random.default_rng(odo_seq))
             odo.reset(w.wheel_angles())
-            ctrl = WaypointController(world.waypoints, world.loops, controller, dt)
+            ctrl = navigator if navigator is not None else WaypointController(
+                world.waypoints, world.loops, controller, dt)
             steer = pose = initial_pose
             for k in range(max_steps):
                 t0 = time.perf_counter()
@@ -248,6 +256,7 @@ def simulate(
                     row = injector.odometry(k, row)
                     injector.step()
                 hit = w.landmark_contacts()
+                contact_log.append(bool(hit.size))
                 if hit.size:
                     contact_steps += 1
                     touched.update(int(i) for i in hit)
@@ -274,6 +283,8 @@ def simulate(
                     obs["shown"].append(reported)
                     t5 = time.perf_counter()
                     timers["sensing"] += t5 - t4
+                    if navigator is not None:
+                        navigator.observed(ids)
                     if estimator is not None and ids.size:
                         estimator.update(ranges.copy(), bearings.copy(), shown.copy())
                     t4 = t5
@@ -346,4 +357,5 @@ def simulate(
         control_wall_s=timers["control"],
         estimator_wall_s=timers["estimator"],
         faults=fault_report,
+        contact_log=np.asarray(contact_log, dtype=bool),
     )

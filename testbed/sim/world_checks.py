@@ -80,7 +80,7 @@ def _list(items) -> str:
 
 
 def check_world(world: WorldSpec, robot: RobotConfig | None = None, *,
-                margin_m: float = 0.5) -> list[str]:
+                margin_m: float = 0.5, route: bool = True) -> list[str]:
     """Refuse a world the robot cannot drive; return warnings for landmarks near the route.
 
     Parameters
@@ -88,6 +88,8 @@ def check_world(world: WorldSpec, robot: RobotConfig | None = None, *,
     world : the world to check
     robot : sets the robot's radius (see :func:`robot_radius`); the default robot if None
     margin_m : [m] a landmark within ``r_lm + r_robot + margin_m`` of the route is warned about
+    route : check the straight route between the waypoints (False where a planner finds the
+        way, ``task=navigate``: then only the start, the waypoints (goals) and overlaps)
 
     Returns
     -------
@@ -134,13 +136,15 @@ def check_world(world: WorldSpec, robot: RobotConfig | None = None, *,
                 f"{where}: overlapping landmarks (centres closer than 2 x landmark_radius = "
                 f"{2 * r_lm:g} m): "
                 + _list(f"{ids[i]} and {ids[j]}" for i, j in pairs))
+    if not route:
+        return []
     d_route = _route_distance(lm, route_polyline(world))
     on = np.flatnonzero(d_route < clear)
     if on.size:
         raise WorldError(
             f"{where}: landmark(s) on the route (closer than {clear:.2f} m to the line "
             f"between waypoints): " + _list(f"{ids[i]} at {d_route[i]:.2f} m" for i in on)
-            + "; move them or the waypoints")
+            + "; move them or the waypoints (or plan around them: task=navigate)")
     near = np.flatnonzero(d_route < clear + margin_m)
     if near.size:
         return [f"{where}: {near.size} landmark(s) within {clear + margin_m:.2f} m of the "

@@ -1,0 +1,2 @@
+# OMPL planner prmstar; every other key as in rrtstar.yaml.
+planner: prmstar

@@ -1,0 +1,2 @@
+# OMPL planner rrtconnect; every other key as in rrtstar.yaml.
+planner: rrtconnect
