@@ -26,6 +26,18 @@ plots: true
 # (weights.npz) and plot how the stages changed them (weights.png).
 record:
   weights: false
+# The filter's seed; null = seed. Several filter seeds on one episode measure the filter's own
+# Monte Carlo spread (the report averages them within an episode).
+filter_seed: null
+# Record once, replay many (testbed/app/cache.py): store each simulated episode under cache_dir
+# by its episode_key and load it in every later run of that key. Never for a closed loop.
+cache: false
+cache_dir: null         # null = $HYBRIDSLAM_CACHE_DIR or the user cache dir (~/.cache/hybridslam)
+# The posterior reference (docs/metrics.md): FastSLAM 1.0 with reference_particles particles,
+# run once per episode (cached with cache=true); adds rmse_pose_ref_m, rmse_landmarks_ref_m.
+reference: false
+reference_particles: 10000
+reference_seed: 0
 
 # Waypoint follower (testbed/controller.py).
 controller:

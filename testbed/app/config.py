@@ -148,6 +148,13 @@ class AppConfig:
     progress: bool | None = None
     plots: bool = True
     record: RecordSchema = field(default_factory=lambda: RecordSchema())
+    # testbed.app.evidence: filter seed, episode cache, posterior reference
+    filter_seed: int | None = None
+    cache: bool = False
+    cache_dir: str | None = None
+    reference: bool = False
+    reference_particles: int = 10_000
+    reference_seed: int = 0
 
 
 @dataclass(frozen=True)

@@ -32,7 +32,9 @@ from hybridslam.evaluation import evaluate
 from hybridslam.runner import OnlineRun, RunResult, resolve_noise
 from hybridslam.variants import run_variant
 
-from . import outputs
+from . import evidence, outputs
+from . import reference as posterior_reference
+from .cache import CacheInfo, cached_simulation, condition_key, simulation_key
 from .config import Settings, build_settings, conf_dir
 from .sources import episode_from_dataset
 
@@ -158,8 +160,9 @@ def assumed_noise(s: Settings, episode: Episode | None = None):
     return (odo, obs), scaled, sources
 
 
-def _simulate(s: Settings):
-    """Simulate; returns (episode, RunResult or None (open loop), extra metrics)."""
+def _simulate(s: Settings, filter_seed: int | None = None):
+    """Simulate; returns (episode, RunResult or None (open loop), extra metrics).
+    ``filter_seed``: the closed loop's filter seed (None: ``s.seed``)."""
     from ..sim.simulate import simulate
 
     closed = s.sim.steer_by == "estimate"
@@ -167,7 +170,7 @@ def _simulate(s: Settings):
     if closed:
         _, (odo_cov, obs_cov), _ = assumed_noise(s)
         estimator = ClosedLoopEstimator(s.filter_config, s.world.start_pose, odo_cov, obs_cov,
-                                        s.seed)
+                                        s.seed if filter_seed is None else filter_seed)
     bar = _Bar(_progress_enabled(s.progress), _expected_steps(s), f"simulating {s.world.name}")
     t0 = time.perf_counter()
     try:
@@ -237,6 +240,8 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
     """
     t_start = time.perf_counter()
     s = build_settings(cfg, overrides)
+    ev = evidence.options(cfg, s.seed)
+    keys, cache_info = (None, None), CacheInfo("not-simulated")
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
     if s.dataset is not None:
@@ -254,7 +259,9 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         world_name = _world_name(episode, s.episode)
         steer_by = episode.meta.get("config", {}).get("sim", {}).get("steer_by")
     else:
-        episode, result, extra = _simulate(s)
+        episode, result, extra, cache_info = cached_simulation(
+            s, lambda s_: _simulate(s_, ev.filter_seed), ev.cache, ev.cache_dir)
+        keys = (simulation_key(s), condition_key(s))
         world_name, steer_by = s.world.name, s.sim.steer_by
     _write_episode(episode, out, s.episode)
 
@@ -272,7 +279,7 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         bar = _Bar(_progress_enabled(s.progress), episode.n_steps,
                    f"filtering with {spec.get('name')}")
         try:
-            result = run_variant(episode, spec, s.seed, progress=bar.callback)
+            result = run_variant(episode, spec, ev.filter_seed, progress=bar.callback)
         finally:
             bar.close()
     metrics = {
@@ -287,6 +294,10 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         "steer_by": steer_by,
     }
     metrics.update(evaluate(result, episode))
+    metrics["seed"] = s.seed  # evaluate() reports the filter's seed
+    metrics.update(evidence.identity_metrics(episode, keys, ev, cache_info.status))
+    metrics.update(posterior_reference.reference_metrics(episode, result, nominal, ev,
+                                                         metrics["mode"]))
     metrics.update(extra)
     metrics.update({
         "estimator_noise_source": sources,
@@ -296,11 +307,15 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
     })
     outputs.write_metrics(out / "metrics.json", metrics)
     _write_tables(out, result, episode)
+    evidence.write_nees_csv(out / "nees.csv", result, episode)
     if s.record_weights:
         _write_weights(out, result, s.plots)
     if s.plots:
         _write_plots(out, result, episode, s, metrics)
     print(_summary(metrics, out))
+    print(cache_info.line())
+    if posterior_reference.describe(metrics):
+        print(posterior_reference.describe(metrics))
     return metrics
 
 

@@ -34,8 +34,13 @@ PARTICLES = 20
 VOLATILE = ("wall_s", "_us_per_step", "episode")
 
 
+#: provenance of a run (testbed/app/evidence.py), not a result of the method; episode_sha256 is
+#: checked against the episode file's digest instead
+PROVENANCE = ("episode_sha256", "episode_key", "condition_key", "filter_seed", "cache")
+
+
 def _volatile(key: str) -> bool:
-    return key == "episode" or any(key.endswith(v) for v in VOLATILE[:2])
+    return key in ("episode", *PROVENANCE) or any(key.endswith(v) for v in VOLATILE[:2])
 
 
 def _particles(variant: str) -> list[str]:
@@ -128,6 +133,9 @@ def run_case(name: str, overrides: list[str], workdir: Path) -> dict:
     metrics = run(cfg, out, overrides)
     kept = {k: v for k, v in metrics.items() if not _volatile(k)}
     kept["episode_digest"] = episode_digest(out / "episode.npz")
+    if metrics.get("episode_sha256", kept["episode_digest"]) != kept["episode_digest"]:
+        raise AssertionError(f"{name}: metrics.json's episode_sha256 is not the digest of the "
+                             "episode file")
     return json.loads(json.dumps(kept))
 
 

@@ -1,0 +1,108 @@
+"""The posterior reference of a run (``reference=true``): a large FastSLAM 1.0 on the same episode.
+
+:func:`reference_metrics` runs :func:`hybridslam.reference.reference_variant` (FastSLAM 1.0,
+``reference_particles`` particles, seed ``reference_seed``) once per episode and assumed noise,
+caches its estimate beside the episode cache (``cache_dir/references/SHA[:2]/SHA.KEY.npz``,
+keyed by the episode's ``episode_sha256`` and the reference's spec, so every variant and filter
+seed of an episode shares it), and scores the run's estimate against it
+(:func:`hybridslam.reference.reference_distances`). Formulas and validity: ``docs/metrics.md``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import time
+from pathlib import Path
+
+import numpy as np
+
+from hybridslam.errors import ConfigError
+from hybridslam.identity import canonical_json, episode_sha256
+from hybridslam.metrics import rmse_position
+from hybridslam.reference import reference_distances, reference_variant
+from hybridslam.variants import run_variant
+
+from . import outputs
+from .cache import EpisodeCache, cache_root
+
+__all__ = ["reference_estimate", "reference_metrics"]
+
+
+def _load(path: Path, key: str):
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            if str(data["key"]) != key:
+                return None
+            return {name: data[name] for name in data.files}
+    except (OSError, KeyError, ValueError):
+        return None
+
+
+def reference_estimate(episode, nominal_noise, particles: int, seed: int, use_cache: bool,
+                       root=None):
+    """``(arrays, status)``: the reference's ``pose_mean`` (K, 3), ``landmark_ids`` (L,),
+    ``landmark_mean`` (L, 2), ``filter_wall_s``; ``status`` is ``hit``, ``miss`` or ``off``."""
+    spec = reference_variant(particles)
+    spec["odometry_cov"] = np.asarray(nominal_noise[0]).tolist()
+    spec["observation_cov"] = np.asarray(nominal_noise[1]).tolist()
+    sha = episode_sha256(episode)
+    key = hashlib.sha256(canonical_json({"episode_sha256": sha, "spec": spec,
+                                         "seed": int(seed)}).encode()).hexdigest()
+
+    def compute():
+        t0 = time.perf_counter()
+        result = run_variant(episode, spec, int(seed), where="reference")
+        return {"key": np.array(key), "pose_mean": result.pose_mean,
+                "landmark_ids": result.landmark_ids, "landmark_mean": result.landmark_mean,
+                "filter_wall_s": np.array(time.perf_counter() - t0)}
+
+    if not use_cache:
+        return compute(), "off"
+    cache = EpisodeCache(cache_root(root))
+    path = cache.root / "references" / sha[:2] / f"{sha}.{key[:16]}.npz"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    with cache.lock(f"ref-{key}"):
+        found = _load(path, key) if path.is_file() else None
+        if found is not None:
+            return found, "hit"
+        arrays = compute()
+        with outputs.atomic_writer(path, "wb") as fh:
+            np.savez_compressed(fh, **arrays)
+        return arrays, "miss"
+
+
+def reference_metrics(episode, result, nominal_noise, options, mode: str) -> dict:
+    """The ``*_ref_*`` metrics of a run (see :mod:`hybridslam.reference`), or ``{}`` when
+    ``options.reference`` is off. A recorded dataset has no reference (its noise is not the
+    filter's model): a :class:`ConfigError`."""
+    if not options.reference:
+        return {}
+    if mode == "dataset":
+        raise ConfigError("reference=true compares with a large filter whose noise model is the "
+                          "simulation's; it is not valid for recorded data (dataset=...)")
+    if np.any(episode.obs_id < 0):
+        raise ConfigError("reference=true runs FastSLAM 1.0 with known association, but this "
+                          "episode hides the landmark ids (sensor.association=unknown)")
+    ref, status = reference_estimate(episode, nominal_noise, options.reference_particles,
+                                     options.reference_seed, options.cache, options.cache_dir)
+    out = reference_distances(result.pose_mean, result.landmark_ids, result.landmark_mean,
+                              ref["pose_mean"], ref["landmark_ids"], ref["landmark_mean"],
+                              bool(result.extras.get("ids_are_slots", False)))
+    out.update({"reference_particles": int(options.reference_particles),
+                "reference_seed": int(options.reference_seed), "reference_cache": status,
+                "reference_wall_s": float(ref["filter_wall_s"])})
+    if episode.truth_pose is not None:
+        out["reference_rmse_pose_m"] = rmse_position(ref["pose_mean"], episode.truth_pose)
+    return out
+
+
+def describe(metrics: dict) -> str:
+    """One line for the run's output."""
+    if "rmse_pose_ref_m" not in metrics:
+        return ""
+    return (f"reference: FastSLAM 1.0 x {metrics['reference_particles']} "
+            f"({metrics['reference_cache']}, {metrics['reference_wall_s']:.1f} s); "
+            f"rmse_pose_ref_m {metrics['rmse_pose_ref_m']:.3f}"
+            + (f", reference's own rmse_pose_m {metrics['reference_rmse_pose_m']:.3f}"
+               if metrics.get("reference_rmse_pose_m") is not None else ""))
+
