@@ -1,0 +1,169 @@
+"""Reading a sweep: every run's ``metrics.json`` and which of the sweep's jobs are missing.
+
+A run is one folder with a ``metrics.json`` (a JSON object with at least ``variant``, ``seed``,
+``particles`` and ``episode_sha256``); a Hydra job folder also holds ``.hydra/overrides.yaml``,
+the job's own overrides, from which the run's label is made. A sweep folder holds
+``multirun.yaml``; from its ``hydra.sweeper.params`` and ``hydra.overrides.task`` the jobs the
+sweep launched are listed again, exactly as Hydra's basic sweeper lists them
+(:meth:`BasicSweeper.split_arguments`), and each is matched with the job folder that has the
+same overrides: *done* (it has ``metrics.json``), *failed* (its folder exists without one: the
+job raised, was killed or is still running) or *missing* (no folder: never started).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from hybridslam.errors import HybridSlamError
+
+__all__ = ["JobStatus", "ReportError", "Run", "job_status", "load_runs"]
+
+REQUIRED = ("variant", "seed", "particles", "episode_sha256")
+#: metrics the report reads; each must be a number or null
+NUMERIC = ("rmse_pose_m", "rmse_landmarks_m", "rmse_pose_aligned_m", "rmse_landmarks_aligned_m",
+           "rmse_pose_ref_m", "rmse_landmarks_ref_m", "reference_rmse_pose_m",
+           "nees_pose_mean", "nees_pose_median", "neff_mean", "ancestors_final",
+           "filter_us_per_step", "particles", "seed")
+
+
+class ReportError(HybridSlamError):
+    """A sweep folder holds no usable runs, or a metrics file is malformed."""
+
+
+@dataclass
+class Run:
+    """One run: its folder, metrics and (for a Hydra job) its overrides."""
+
+    path: Path
+    metrics: dict
+    overrides: list = field(default_factory=list)
+
+    @property
+    def folder(self) -> Path:
+        return self.path.parent
+
+
+def _check(path: Path, m) -> dict:
+    if not isinstance(m, dict):
+        raise ReportError(f"'{path}' holds a JSON {type(m).__name__}, not an object of metrics")
+    missing = [k for k in REQUIRED if k not in m]
+    if missing:
+        raise ReportError(f"'{path}' lacks the key(s) {', '.join(missing)}"
+                          + (" (made before runs recorded their episode; rerun it)"
+                             if "episode_sha256" in missing else ""))
+    for key in NUMERIC:
+        v = m.get(key)
+        if v is None:
+            continue
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or (
+                isinstance(v, float) and math.isnan(v)):
+            raise ReportError(f"'{path}': metric {key} = {v!r} is not a number")
+    return m
+
+
+def _overrides(folder: Path) -> list:
+    path = folder / ".hydra" / "overrides.yaml"
+    if not path.is_file():
+        return []
+    import yaml
+
+    try:
+        out = yaml.safe_load(path.read_text()) or []
+    except (OSError, yaml.YAMLError) as err:
+        raise ReportError(f"'{path}' is not readable YAML: {err}") from err
+    return [str(o) for o in out]
+
+
+def load_runs(folders) -> list[Run]:
+    """Every ``metrics.json`` below each of ``folders``, checked (see the module docstring)."""
+    runs = []
+    for folder in folders:
+        folder = Path(folder)
+        if not folder.is_dir():
+            raise ReportError(f"'{folder}' is not a directory")
+        for path in sorted(folder.rglob("metrics.json")):
+            try:
+                m = json.loads(path.read_text())
+            except (OSError, json.JSONDecodeError) as err:
+                raise ReportError(f"'{path}' is not readable JSON: {err}") from err
+            runs.append(Run(path, _check(path, m), _overrides(path.parent)))
+    if not runs:
+        raise ReportError("no metrics.json below " + ", ".join(f"'{f}'" for f in folders)
+                          + ": is it a hybridslam-run output?")
+    return runs
+
+
+@dataclass
+class JobStatus:
+    """The jobs of the sweeps found: ``expected`` jobs, and the failed and missing ones as
+    ``(sweep folder, job number, overrides)``; ``unchecked`` lists folders without a
+    ``multirun.yaml``."""
+
+    expected: int = 0
+    failed: list = field(default_factory=list)
+    missing: list = field(default_factory=list)
+    unchecked: list = field(default_factory=list)
+
+    @property
+    def complete(self) -> bool:
+        return not self.failed and not self.missing
+
+    def line(self) -> str:
+        """The report's first line."""
+        if not self.expected and self.unchecked:
+            return ("jobs: UNCHECKED: no multirun.yaml in " + ", ".join(map(str, self.unchecked))
+                    + "; missing or failed jobs cannot be listed")
+        bad = len(self.failed) + len(self.missing)
+        if not bad:
+            text = f"jobs: all {self.expected} jobs of the sweep(s) done"
+        else:
+            items = [f"#{n} failed ({' '.join(o)})" for _, n, o in self.failed]
+            items += [f"#{n} missing ({' '.join(o)})" for _, n, o in self.missing]
+            text = (f"jobs: INCOMPLETE: {bad} of {self.expected} jobs failed or missing: "
+                    + "; ".join(items))
+        if self.unchecked:
+            text += " (unchecked, no multirun.yaml: " + ", ".join(map(str, self.unchecked)) + ")"
+        return text
+
+
+def _expected_jobs(multirun: Path) -> list[list[str]]:
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+    from omegaconf import OmegaConf
+
+    try:
+        cfg = OmegaConf.load(multirun)
+        params = OmegaConf.select(cfg, "hydra.sweeper.params") or {}
+        task = list(OmegaConf.select(cfg, "hydra.overrides.task") or [])
+        strings = [f"{k}={v}" for k, v in params.items()] + [str(t) for t in task]
+        parsed = OverridesParser.create().parse_overrides(strings)
+        return [list(job) for batch in BasicSweeper.split_arguments(parsed, None)
+                for job in batch]
+    except Exception as err:  # a corrupt file, an override the parser rejects
+        raise ReportError(f"'{multirun}': cannot list the sweep's jobs: {err}") from err
+
+
+def job_status(folders) -> JobStatus:
+    """Match the jobs of every ``multirun.yaml`` below ``folders`` with their job folders."""
+    status = JobStatus()
+    for folder in map(Path, folders):
+        sweeps = sorted(folder.rglob("multirun.yaml"))
+        if not sweeps:
+            status.unchecked.append(folder)
+        for multirun in sweeps:
+            sweep = multirun.parent
+            found = {}
+            for overrides_file in sweep.rglob(".hydra/overrides.yaml"):
+                job = overrides_file.parent.parent
+                found[tuple(sorted(_overrides(job)))] = job
+            for num, job in enumerate(_expected_jobs(multirun)):
+                status.expected += 1
+                where = found.get(tuple(sorted(job)))
+                if where is None:
+                    status.missing.append((sweep, num, job))
+                elif not (where / "metrics.json").is_file():
+                    status.failed.append((sweep, num, job))
+    return status

@@ -1,0 +1,242 @@
+"""Grouping, pairing and the summary statistics of ``hybridslam-report``.
+
+- **Groups.** Runs are pooled only within one *condition* (``condition_key``: world, robot,
+  sensor, noise, sim, controller and simulator version; runs without one, e.g. recorded data,
+  by world name). Runs of different worlds or noise are never pooled.
+- **Labels.** A run's label is its variant plus the job overrides that vary across the runs
+  read, other than ``variant``, ``seed``, ``filter_seed`` and the condition's own keys (e.g.
+  ``ga_pso_fastslam generations=5``); runs without Hydra overrides add ``@M`` where a variant
+  ran with several particle counts.
+- **Pairing.** Within a group, runs are paired on ``episode_sha256`` only: two runs saw the
+  same data exactly when it agrees. A label's runs on one episode (its filter seeds) are
+  averaged first; their spread is the filter's Monte Carlo error, reported as the pooled
+  within-episode standard deviation ``sqrt(mean_e s_e^2)``. The comparison uses the episodes
+  the baseline and every paired label share; a label that shares no episode with the baseline
+  (e.g. a closed loop, whose episode depends on the filter) is reported unpaired.
+- **Statistics** (:mod:`hybridslam.stats`): mean of the per-episode values with its 95 %
+  Student-t margin, ``(baseline - variant) / baseline * 100`` of the means, two-sided paired
+  Wilcoxon p over episodes; NEES mean (of the runs' ``nees_pose_mean``), median (of their
+  ``nees_pose_median``) and share of steps in the 95 % chi-square(3) band (from each run's
+  ``nees.csv``), ESS, final ancestors and filter time per step averaged over runs.
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections import defaultdict
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from hybridslam.metrics import nees_band
+from hybridslam.stats import mean_margin, paired_wilcoxon, percentage_error
+
+from .runs import ReportError, Run
+
+__all__ = ["DEFAULT_METRICS", "Group", "build_groups", "summary_rows", "nees_in_band"]
+
+DEFAULT_METRICS = ("rmse_pose_m", "rmse_landmarks_m", "rmse_pose_aligned_m",
+                   "rmse_landmarks_aligned_m", "rmse_pose_ref_m", "rmse_landmarks_ref_m")
+_NOT_LABEL = {"variant", "seed", "filter_seed", "+experiment", "experiment", "cache",
+              "cache_dir", "plots", "progress"}
+_CONDITION = ("world", "robot", "sensor", "noise", "sim", "controller")
+
+
+def _key(override: str) -> tuple[str, str]:
+    key, _, value = override.partition("=")
+    return key.lstrip("+~"), value
+
+
+def _is_condition(key: str) -> bool:
+    return key.split(".")[0] in _CONDITION or key.startswith("hydra")
+
+
+def labels(runs: list[Run]) -> list[str]:
+    """The label of each run (see the module docstring)."""
+    values = defaultdict(set)
+    for r in runs:
+        for o in r.overrides:
+            k, v = _key(o)
+            values[k].add(v)
+    varying = {k for k, vs in values.items() if len(vs) > 1 and k not in _NOT_LABEL
+               and not _is_condition(k)}
+    counts = defaultdict(set)
+    for r in runs:
+        counts[r.metrics["variant"]].add(r.metrics["particles"])
+    out = []
+    for r in runs:
+        label = str(r.metrics["variant"])
+        extra = [f"{k.split('.')[-1]}={v}" for k, v in sorted(map(_key, r.overrides))
+                 if k in varying]
+        if extra:
+            label += " " + " ".join(extra)
+        elif not r.overrides and len(counts[r.metrics["variant"]]) > 1:
+            label += f"@{r.metrics['particles']}"
+        out.append(label)
+    return out
+
+
+@dataclass
+class Group:
+    """The runs of one condition: ``runs[label][episode_sha256]`` is the list of that label's
+    runs on that episode (one per filter seed)."""
+
+    name: str
+    condition: str | None
+    runs: dict = field(default_factory=lambda: defaultdict(dict))
+    description: str = ""
+
+    @property
+    def order(self) -> list[str]:
+        return sorted(self.runs, key=_natural)
+
+
+def _natural(label: str):
+    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", label)]
+
+
+def build_groups(runs: list[Run]) -> list[Group]:
+    """Runs by condition, label and episode; two runs of one label, episode and filter seed are
+    an error naming both."""
+    by_condition: dict = {}
+    for run, label in zip(runs, labels(runs), strict=True):
+        m = run.metrics
+        cond = m.get("condition_key") or f"world:{m.get('world')}"
+        g = by_condition.setdefault(cond, Group(str(m.get("world")), m.get("condition_key")))
+        episode_runs = g.runs[label].setdefault(m["episode_sha256"], [])
+        fs = m.get("filter_seed", m["seed"])
+        for other in episode_runs:
+            if other.metrics.get("filter_seed", other.metrics["seed"]) == fs:
+                raise ReportError(f"two runs of {label} on one episode with filter seed {fs}: "
+                                  f"'{other.path}' and '{run.path}'")
+        episode_runs.append(run)
+    groups = sorted(by_condition.values(), key=lambda g: (g.name, str(g.condition)))
+    names = defaultdict(int)
+    for g in groups:
+        names[g.name] += 1
+    for g in groups:
+        if names[g.name] > 1 or g.condition is None:
+            g.name = f"{g.name} [{(g.condition or 'no condition key')[:8]}]"
+        common = None
+        for label_runs in g.runs.values():
+            for rs in label_runs.values():
+                for r in rs:
+                    cond = {o for o in r.overrides if _is_condition(_key(o)[0])
+                            and not o.startswith("hydra")}
+                    common = cond if common is None else common & cond
+        g.description = " ".join(sorted(common or [])) or "defaults"
+    return groups
+
+
+def _value(run: Run, metric: str) -> float:
+    v = run.metrics.get(metric)
+    return float("nan") if v is None else float(v)
+
+
+def nees_in_band(run: Run) -> float:
+    """Share of the rows of the run's ``nees.csv`` whose pose NEES lies in the single-run 95 %
+    chi-square(3) band (NaN without the file)."""
+    path = run.folder / "nees.csv"
+    if not path.is_file():
+        return float("nan")
+    data = np.genfromtxt(path, delimiter=",", names=True)
+    nees = np.atleast_1d(data["nees_pose"])
+    nees = nees[np.isfinite(nees)]
+    if not nees.size:
+        return float("nan")
+    lo, hi = nees_band(3, 1)
+    return float(np.mean((nees >= lo) & (nees <= hi)))
+
+
+def _per_episode(label_runs: dict, episodes, metric: str):
+    """(per-episode means, pooled within-episode SD over episodes with >= 2 runs)."""
+    means, variances = [], []
+    for e in episodes:
+        vals = np.array([_value(r, metric) for r in label_runs[e]])
+        means.append(float(np.mean(vals)))
+        if vals.size > 1:
+            variances.append(float(np.var(vals, ddof=1)))
+    sd = math.sqrt(np.mean(variances)) if variances else float("nan")
+    return np.array(means), sd
+
+
+def paired_episodes(g: Group, baseline: str) -> tuple[list, list]:
+    """(episodes shared by the baseline and every label that shares any with it, the labels
+    that share none)."""
+    base = set(g.runs[baseline])
+    unpaired = [lab for lab in g.order if lab != baseline and not base & set(g.runs[lab])]
+    common = base
+    for lab in g.order:
+        if lab not in unpaired:
+            common = common & set(g.runs[lab])
+    # episodes in seed order, for the runs figure
+    first = {e: g.runs[baseline][e][0].metrics["seed"] for e in common}
+    return sorted(common, key=lambda e: (first[e], e)), unpaired
+
+
+def choose_baseline(g: Group, wanted: str) -> str:
+    """``wanted`` as a label, or the first label of variant ``wanted``, or the first label."""
+    if wanted in g.runs:
+        return wanted
+    of_variant = [lab for lab in g.order if lab.split(" ")[0].split("@")[0] == wanted]
+    return of_variant[0] if of_variant else g.order[0]
+
+
+def summary_rows(g: Group, baseline: str, metrics=DEFAULT_METRICS) -> list[dict]:
+    """One row per label and metric (see the module docstring); metrics no run of the group
+    has are left out."""
+    episodes, unpaired = paired_episodes(g, baseline)
+    present = [m for m in metrics if any(r.metrics.get(m) is not None for lr in g.runs.values()
+                                         for rs in lr.values() for r in rs)]
+    rows = []
+    for label in g.order:
+        paired = label not in unpaired
+        eps = episodes if paired else sorted(g.runs[label])
+        all_runs = [r for e in eps for r in g.runs[label][e]]
+        band = [nees_in_band(r) for r in all_runs]
+        common = {
+            "group": g.name, "condition_key": g.condition, "variant": label,
+            "baseline": baseline, "paired": paired, "n_episodes": len(eps),
+            "n_runs": len(all_runs),
+            "nees_mean": _nanmean([_value(r, "nees_pose_mean") for r in all_runs]),
+            "nees_median": _nanmedian([_value(r, "nees_pose_median") for r in all_runs]),
+            "nees_in_band": _nanmean(band),
+            "neff_mean": _nanmean([_value(r, "neff_mean") for r in all_runs]),
+            "ancestors_final": _nanmean([_value(r, "ancestors_final") for r in all_runs]),
+            "us_per_step": _nanmean([_value(r, "filter_us_per_step") for r in all_runs]),
+        }
+        for metric in present:
+            row = dict(common, metric=metric, mean=float("nan"), margin=float("nan"),
+                       percent_vs_baseline=float("nan"), wilcoxon_p=float("nan"),
+                       filter_seed_sd=float("nan"))
+            if eps:
+                values, sd = _per_episode(g.runs[label], eps, metric)
+                if np.all(np.isfinite(values)):
+                    row["mean"], row["margin"] = mean_margin(values)
+                    row["filter_seed_sd"] = sd
+                    if paired:
+                        base, _ = _per_episode(g.runs[baseline], eps, metric)
+                        if np.all(np.isfinite(base)):
+                            row["percent_vs_baseline"] = (
+                                0.0 if label == baseline
+                                else percentage_error(float(np.mean(base)), row["mean"]))
+                            if label != baseline:
+                                row["wilcoxon_p"] = paired_wilcoxon(base, values)
+            rows.append(row)
+    return rows
+
+
+def _nanmean(x) -> float:
+    a = np.asarray(x, dtype=float)
+    return float(np.nanmean(a)) if np.any(np.isfinite(a)) else float("nan")
+
+
+def _nanmedian(x) -> float:
+    a = np.asarray(x, dtype=float)
+    return float(np.nanmedian(a)) if np.any(np.isfinite(a)) else float("nan")
+
+
+def episode_values(g: Group, label: str, episodes, metric: str) -> np.ndarray:
+    """(E,) the label's per-episode means of ``metric`` (for the figures)."""
+    return _per_episode(g.runs[label], episodes, metric)[0]
