@@ -283,14 +283,15 @@ def test_multirun_over_seeds_and_variants_then_the_report(tmp_path):
     assert all(m["particles"] == 20 for m in runs)
     fs1 = {m["seed"]: m for m in runs if m["variant"] == "fastslam1"}
     assert fs1[0]["rmse_pose_m"] != fs1[1]["rmse_pose_m"]  # different noise, other estimates
-    # the sweep's report pairs the two variants by seed
+    # the sweep's report pairs the two variants by episode (tests/test_sweep.py checks it)
     out = subprocess.run([sys.executable, "-m", "testbed.app.report", str(tmp_path / "sweep"),
-                          "--out", str(tmp_path / "table.md")],
+                          "--out", str(tmp_path / "report"), "--no-figures"],
                          capture_output=True, text=True, cwd=tmp_path, timeout=120)
     assert out.returncode == 0, out.stderr
-    text = (tmp_path / "table.md").read_text()
-    assert text.startswith("2 paired runs per variant")
-    assert "| fastslam1 |" in text and "| ga_pso_fastslam |" in text
+    text = (tmp_path / "report" / "summary.md").read_text()
+    assert text.startswith("jobs: all 4 jobs of the sweep(s) done")
+    assert "2 paired episodes" in text
+    assert "| fastslam1 | 2 (2) |" in text and "| ga_pso_fastslam | 2 (2) |" in text
 
 
 @pytest.mark.sim
