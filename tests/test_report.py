@@ -1,80 +1,121 @@
-"""hybridslam-report: the paired comparison of a sweep's runs."""
+"""hybridslam-report on hand-written runs: pairing on episode_sha256 only, conditions never
+pooled, filter seeds averaged within an episode, malformed inputs named (exit 2)."""
 
 from __future__ import annotations
 
+import csv
 import json
 
 import numpy as np
 import pytest
 from scipy.stats import wilcoxon
 
-from testbed.app.report import ReportError, compare, group_runs, load_runs, main
+from testbed.app.report import main, report
+from testbed.app.report.runs import ReportError, load_runs
+from testbed.app.report.tables import build_groups
 
 
-def _write(folder, variant, seed, particles=100, **metrics):
-    d = folder / f"{variant}-{particles}-{seed}"
+def _write(folder, variant, seed, value, filter_seed=None, episode=None, condition="c1",
+           **extra):
+    fs = seed if filter_seed is None else filter_seed
+    d = folder / f"{variant}-{seed}-{fs}-{condition}"
     d.mkdir(parents=True)
-    m = {"variant": variant, "seed": seed, "particles": particles, "world": "webmap",
-         "nees_pose_median": 3.0, "filter_us_per_step": 50.0, **metrics}
+    m = {"variant": variant, "seed": seed, "filter_seed": fs, "particles": 100,
+         "world": "webmap", "episode_sha256": episode or f"{condition}-episode-{seed}",
+         "condition_key": condition, "rmse_pose_m": value,
+         "rmse_landmarks_m": value / 2 if isinstance(value, float) else None,
+         "nees_pose_median": 3.0, "filter_us_per_step": 50.0, **extra}
     (d / "metrics.json").write_text(json.dumps(m))
 
 
-def _sweep(tmp_path, base, other, extra_seed_for_other=False):
-    for seed, (b, o) in enumerate(zip(base, other, strict=True)):
-        _write(tmp_path, "fastslam1", seed, rmse_pose_m=b, rmse_landmarks_m=b)
-        _write(tmp_path, "ga_pso_fastslam", seed, rmse_pose_m=o, rmse_landmarks_m=o)
-    if extra_seed_for_other:
-        _write(tmp_path, "ga_pso_fastslam", 99, rmse_pose_m=0.0, rmse_landmarks_m=0.0)
+def _rows(tmp_path, *args):
+    report([tmp_path / "runs"], tmp_path / "out", *args, figures=False)
+    return list(csv.DictReader((tmp_path / "out" / "summary.csv").open()))
 
 
-def test_paired_table_numbers(tmp_path):
-    base = [2.0, 3.0, 4.0, 5.0, 6.0, 7.0]
-    other = [1.0, 2.5, 3.9, 4.0, 6.1, 5.0]
-    _sweep(tmp_path, base, other, extra_seed_for_other=True)
-    res = compare(group_runs(load_runs(tmp_path)), "fastslam1",
-                  ("rmse_pose_m", "rmse_pose_aligned_m"))
-    assert len(res["pairs"]) == 6 and res["dropped"] == {"ga_pso_fastslam": 1}
-    rows = {r["variant"]: r for r in res["rows"]["rmse_pose_m"]}
-    assert rows["fastslam1"]["mean"] == pytest.approx(4.5)
-    expected = (np.mean(base) - np.mean(other)) / np.mean(base) * 100
-    assert rows["ga_pso_fastslam"]["percent_vs_baseline"] == pytest.approx(expected)
-    assert rows["ga_pso_fastslam"]["wilcoxon_p"] == pytest.approx(wilcoxon(base, other).pvalue)
-    assert res["rows"]["rmse_pose_aligned_m"] is None  # not in these runs
+def test_filter_seeds_are_averaged_within_an_episode_before_pairing(tmp_path):
+    base = {0: [2.0, 2.2], 1: [3.0, 3.4], 2: [4.0, 4.0], 3: [5.0, 5.5], 4: [6.0, 6.1]}
+    other = {0: [1.0, 1.4], 1: [2.5, 2.9], 2: [3.9, 3.7], 3: [4.0, 4.4], 4: [6.1, 5.9]}
+    for variant, values in (("fastslam1", base), ("ga_fastslam", other)):
+        for seed, vs in values.items():
+            for fs, v in enumerate(vs):
+                _write(tmp_path / "runs", variant, seed, v, filter_seed=fs)
+    rows = {r["variant"]: r for r in _rows(tmp_path) if r["metric"] == "rmse_pose_m"}
+    b = np.array([np.mean(v) for v in base.values()])
+    o = np.array([np.mean(v) for v in other.values()])
+    assert float(rows["fastslam1"]["mean"]) == pytest.approx(b.mean())
+    assert (int(rows["ga_fastslam"]["n_episodes"]), int(rows["ga_fastslam"]["n_runs"])) == (5, 10)
+    assert float(rows["ga_fastslam"]["percent_vs_baseline"]) == pytest.approx(
+        (b.mean() - o.mean()) / b.mean() * 100)
+    assert float(rows["ga_fastslam"]["wilcoxon_p"]) == pytest.approx(wilcoxon(b, o).pvalue)
+    sd = np.sqrt(np.mean([np.var(v, ddof=1) for v in other.values()]))
+    assert float(rows["ga_fastslam"]["filter_seed_sd"]) == pytest.approx(sd)
 
 
-def test_cli_writes_markdown_and_particle_counts_split_groups(tmp_path, capsys):
-    _sweep(tmp_path / "runs", [1.0, 2.0, 3.0], [1.5, 2.5, 3.5])
-    for seed in range(3):
-        _write(tmp_path / "runs", "fastslam1", seed, particles=800, rmse_pose_m=0.5,
-               rmse_landmarks_m=0.5)
-    out = tmp_path / "table.md"
-    assert main([str(tmp_path / "runs"), "--baseline", "fastslam1@100", "--out", str(out)]) == 0
-    text = out.read_text()
-    assert text == capsys.readouterr().out
-    assert "fastslam1@800" in text and "| fastslam1@100 |" in text
-    assert "| fastslam1@800 | 0.500 ± 0.000 | +75.0 % |" in text  # (2.0 - 0.5) / 2.0
+def test_runs_sharing_a_seed_but_not_an_episode_are_never_paired(tmp_path, capsys):
+    for seed in range(4):
+        _write(tmp_path / "runs", "fastslam1", seed, 1.0 + seed)
+        # e.g. a closed loop: the same seed, another episode
+        _write(tmp_path / "runs", "ga_fastslam", seed, 0.5, episode=f"closed-{seed}")
+    assert main([str(tmp_path / "runs"), "--no-figures"]) == 0
+    out = capsys.readouterr().out
+    assert "UNPAIRED (no episode in common with the baseline, never compared): ga_fastslam" in out
+    rows = {r["variant"]: r for r in csv.DictReader((tmp_path / "runs" / "summary.csv").open())
+            if r["metric"] == "rmse_pose_m"}
+    assert rows["ga_fastslam"]["paired"] == "False"
+    assert rows["ga_fastslam"]["wilcoxon_p"] == "" and rows["ga_fastslam"][
+        "percent_vs_baseline"] == ""
+
+
+def test_conditions_are_separate_groups(tmp_path):
+    for seed in range(3):  # the same seeds and world under two noise conditions
+        for cond, v in (("low", 1.0), ("high", 3.0)):
+            _write(tmp_path / "runs", "fastslam1", seed, v + seed, condition=cond)
+            _write(tmp_path / "runs", "fastslam2", seed, v, condition=cond)
+    groups = build_groups(load_runs([tmp_path / "runs"]))
+    assert len(groups) == 2 and len({g.name for g in groups}) == 2
+    rows = [r for r in _rows(tmp_path) if r["metric"] == "rmse_pose_m"]
+    assert {(r["condition_key"], r["variant"], r["n_episodes"]) for r in rows} == {
+        (c, v, "3") for c in ("low", "high") for v in ("fastslam1", "fastslam2")}
+    high = {r["variant"]: float(r["mean"]) for r in rows if r["condition_key"] == "high"}
+    assert high == {"fastslam1": pytest.approx(4.0), "fastslam2": pytest.approx(3.0)}
 
 
 @pytest.mark.parametrize("setup, word", [
     ("empty", "no metrics.json"),
     ("bad_json", "not readable JSON"),
-    ("no_baseline", "baseline"),
-    ("duplicate", "two runs"),
+    ("not_object", "not an object of metrics"),
+    ("not_number", "metric rmse_pose_m = 'abc' is not a number"),
+    ("no_sha", "episode_sha256"),
+    ("duplicate", "two runs of fastslam1 on one episode with filter seed 0"),
 ])
-def test_bad_sweeps_exit_2_naming_the_problem(tmp_path, capsys, setup, word):
+def test_bad_inputs_exit_2_naming_the_problem(tmp_path, capsys, setup, word):
+    (tmp_path / "x").mkdir()
     if setup == "bad_json":
-        (tmp_path / "x").mkdir()
         (tmp_path / "x" / "metrics.json").write_text("{not json")
-    elif setup == "no_baseline":
-        _write(tmp_path, "fastslam2", 0, rmse_pose_m=1.0)
+    elif setup == "not_object":
+        (tmp_path / "x" / "metrics.json").write_text("[1, 2]")
+    elif setup == "not_number":
+        _write(tmp_path, "fastslam1", 0, "abc")
+    elif setup == "no_sha":
+        (tmp_path / "x" / "metrics.json").write_text(json.dumps(
+            {"variant": "fastslam1", "seed": 0, "particles": 10}))
     elif setup == "duplicate":
-        _write(tmp_path / "a", "fastslam1", 0, rmse_pose_m=1.0)
-        _write(tmp_path / "b", "fastslam1", 0, rmse_pose_m=1.0)
+        _write(tmp_path / "a", "fastslam1", 0, 1.0)
+        _write(tmp_path / "b", "fastslam1", 0, 1.0)
     assert main([str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert word in err and err.count("\n") == 1
+    if setup in ("not_object", "not_number"):
+        assert "metrics.json" in err  # the file is named
+
+
+def test_without_multirun_yaml_the_first_line_says_jobs_are_unchecked(tmp_path, capsys):
+    _write(tmp_path / "runs", "fastslam1", 0, 1.0)
+    assert main([str(tmp_path / "runs"), "--no-figures", "--strict"]) == 0
+    assert capsys.readouterr().out.startswith("jobs: UNCHECKED: no multirun.yaml")
 
 
 def test_load_runs_rejects_a_missing_folder(tmp_path):
     with pytest.raises(ReportError, match="not a directory"):
-        load_runs(tmp_path / "nope")
+        load_runs([tmp_path / "nope"])

@@ -1,0 +1,164 @@
+"""Episode identity (hybridslam/identity.py), the episode cache (testbed/app/cache.py) and the
+filter seed: hashes independent of compression, keys sensitive to what decides an episode,
+misses on a stale or corrupt file, parallel writers safe, closed loop never cached."""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+
+import numpy as np
+import pytest
+from hydra import compose, initialize_config_dir
+
+from hybridslam.episode import load_episode, save_episode
+from hybridslam.identity import episode_key, episode_sha256
+from hybridslam.synthetic import simulate_episode, square_world
+from testbed.app.cache import EpisodeCache, cache_root, condition_key, simulation_key
+from testbed.app.config import build_settings, conf_dir
+from testbed.app.run import run
+from testbed.sim.version import SIM_VERSION, source_digest
+
+
+def _episode(seed=5):
+    rng = np.random.default_rng(seed)
+    landmarks, waypoints = square_world(8, 30.0, rng)
+    return simulate_episode(landmarks, waypoints, rng, loops=1)
+
+
+def compose_cfg(*overrides):
+    with initialize_config_dir(version_base="1.3", config_dir=str(conf_dir())):
+        return compose(config_name="config", overrides=list(overrides))
+
+
+def test_episode_sha256_ignores_compression_and_meta_but_not_data(tmp_path):
+    ep = _episode()
+    h = episode_sha256(ep)
+    save_episode(ep, tmp_path / "a.npz")  # compressed
+    np.savez(tmp_path / "b.npz", **ep.arrays())  # uncompressed, no meta
+    assert episode_sha256(load_episode(tmp_path / "a.npz")) == h
+    assert episode_sha256(load_episode(tmp_path / "b.npz")) == h
+    ep.meta["note"] = "anything"
+    assert episode_sha256(ep) == h
+    ep.obs_range[3] += 1e-12
+    assert episode_sha256(ep) != h
+    assert episode_sha256(_episode(6)) != h
+
+
+def test_episode_key_is_canonical_and_sensitive():
+    cfg = {"noise": {"v_std": 0.3}, "seed": 1, "world": {"landmarks": np.array([[1.0, 2.0]])}}
+    same = {"world": {"landmarks": [[1.0, 2.0]]}, "seed": 1, "noise": {"v_std": 0.3}}
+    assert episode_key(cfg, "1") == episode_key(same, "1")
+    assert episode_key(cfg, "1") != episode_key(cfg, "2")
+    assert episode_key(cfg, "1") != episode_key({**cfg, "seed": 2}, "1")
+    assert SIM_VERSION.split("+")[1] == f"src.{source_digest()}"
+
+
+def test_simulation_key_covers_the_episode_config_only():
+    s = build_settings(compose_cfg("world=simple"))
+    key = simulation_key(s)
+    assert key == simulation_key(build_settings(compose_cfg("world=simple", "variant=fastslam2",
+                                                            "noise.filter_inflation=2")))
+    for other in ("seed=1", "noise=high", "world.loops=2", "controller.speed=2.0",
+                  "sim.control_hz=20", "sensor.max_range=5"):
+        assert simulation_key(build_settings(compose_cfg("world=simple", other))) != key, other
+    # the condition leaves the seed out
+    assert condition_key(build_settings(compose_cfg("world=simple", "seed=1"))) == condition_key(s)
+
+
+def test_cache_misses_on_absent_stale_or_corrupt_files(tmp_path):
+    cache = EpisodeCache(tmp_path)
+    ep = _episode()
+    assert cache.load("ab" * 32) is None
+    path = cache.store("ab" * 32, ep)
+    assert episode_sha256(cache.load("ab" * 32)) == episode_sha256(ep)
+    # a file under the wrong name (another key) is a miss
+    (cache.path("cd" * 32)).parent.mkdir(parents=True, exist_ok=True)
+    cache.path("cd" * 32).write_bytes(path.read_bytes())
+    assert cache.load("cd" * 32) is None
+    # truncated or tampered data is a miss
+    path.write_bytes(path.read_bytes()[:100])
+    assert cache.load("ab" * 32) is None
+    tampered = load_episode(cache.store("ab" * 32, ep))
+    tampered.meta["episode_sha256"] = "0" * 64
+    save_episode(tampered, cache.path("ab" * 32))
+    assert cache.load("ab" * 32) is None
+
+
+def _writer(root, key, seed, n):
+    cache = EpisodeCache(root)
+    ep = _episode(5)
+    for _ in range(n):
+        cache.store(key, ep)
+        got = cache.load(key)
+        if got is None or episode_sha256(got) != episode_sha256(ep):
+            raise SystemExit(1)
+
+
+def test_parallel_writers_of_one_key_never_corrupt_it(tmp_path):
+    ctx = mp.get_context("spawn")
+    procs = [ctx.Process(target=_writer, args=(tmp_path, "ef" * 32, s, 15)) for s in range(2)]
+    for p in procs:
+        p.start()
+    for p in procs:
+        p.join(60)
+    assert [p.exitcode for p in procs] == [0, 0]
+    assert EpisodeCache(tmp_path).load("ef" * 32) is not None
+    assert not [p for p in (tmp_path / "episodes").rglob("*tmp*")]  # no temporary left over
+
+
+def test_cache_root_default_and_override(tmp_path, monkeypatch):
+    monkeypatch.delenv("HYBRIDSLAM_CACHE_DIR", raising=False)
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "xdg"))
+    assert cache_root() == tmp_path / "xdg" / "hybridslam"
+    monkeypatch.setenv("HYBRIDSLAM_CACHE_DIR", str(tmp_path / "env"))
+    assert cache_root() == tmp_path / "env"
+    assert cache_root(str(tmp_path / "set")) == tmp_path / "set"
+
+
+@pytest.mark.sim
+def test_closed_loop_is_never_cached_and_says_so(tmp_path, capsys):
+    over = ["world=simple", "sim.steer_by=estimate", "plots=false", "variant.particles=15",
+            "cache=true", f"cache_dir={tmp_path / 'cache'}", "filter_seed=3"]
+    m = run(compose_cfg(*over), tmp_path / "run", over)
+    assert m["cache"] == "closed-loop" and m["filter_seed"] == 3 and m["seed"] == 0
+    assert "never cached" in capsys.readouterr().out
+    assert not (tmp_path / "cache" / "episodes").exists()
+
+
+@pytest.mark.sim
+def test_filter_seed_defaults_to_seed_and_changes_only_the_filter(tmp_path):
+    over = ["world=simple", "plots=false", "variant.particles=15", "seed=2"]
+    a = run(compose_cfg(*over), tmp_path / "a", over)
+    b = run(compose_cfg(*over, "filter_seed=2"), tmp_path / "b", over)
+    c = run(compose_cfg(*over, "filter_seed=9"), tmp_path / "c", over)
+    assert a["filter_seed"] == 2 and a["cache"] == "off"
+    assert a["rmse_pose_m"] == b["rmse_pose_m"]
+    assert c["episode_sha256"] == a["episode_sha256"] and c["rmse_pose_m"] != a["rmse_pose_m"]
+
+
+@pytest.mark.sim
+def test_reference_runs_once_per_episode_and_is_shared(tmp_path, capsys):
+    over = ["world=simple", "plots=false", "variant.particles=15", "cache=true",
+            f"cache_dir={tmp_path / 'cache'}", "reference=true", "reference_particles=300"]
+    a = run(compose_cfg(*over, "variant=fastslam1"), tmp_path / "a", over)
+    b = run(compose_cfg(*over, "variant=fastslam2"), tmp_path / "b", over)
+    assert (a["reference_cache"], b["reference_cache"]) == ("miss", "hit")
+    assert a["reference_rmse_pose_m"] == b["reference_rmse_pose_m"]
+    assert 0.0 < a["rmse_pose_ref_m"] and a["rmse_pose_ref_m"] != b["rmse_pose_ref_m"]
+    assert a["landmarks_ref_common"] == 3
+    assert "reference: FastSLAM 1.0 x 300 (hit" in capsys.readouterr().out
+
+
+def test_reference_distances_are_zero_against_itself_and_measure_offsets():
+    from hybridslam.reference import reference_distances
+
+    pose = np.zeros((4, 3))
+    ids, lm = np.array([0, 1, 2]), np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 0.0]])
+    d = reference_distances(pose, ids, lm, pose, ids, lm)
+    assert d["rmse_pose_ref_m"] == 0.0 and d["rmse_landmarks_ref_m"] == 0.0
+    shifted = pose + np.array([3.0, 4.0, 1.0])
+    d = reference_distances(shifted, ids[:2], lm[:2] + [0.0, 2.0], pose, ids, lm)
+    assert d["rmse_pose_ref_m"] == pytest.approx(5.0)
+    assert d["rmse_landmarks_ref_m"] == pytest.approx(2.0) and d["landmarks_ref_common"] == 2
+    assert reference_distances(pose, ids, lm, pose, ids, lm, True)["rmse_landmarks_ref_m"] is None
+

@@ -1,0 +1,83 @@
+"""Hydra launchers run the app's sweeps: joblib (all cores of one machine), submitit_local (the
+SLURM launcher's code path without SLURM), Ray where hydra-ray-launcher is installed; every
+preset in conf/experiment composes and lists its jobs."""
+
+from __future__ import annotations
+
+import importlib.util
+import json
+
+import pytest
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+from test_sweep import sweep
+
+from testbed.app.config import conf_dir
+from testbed.app.report.runs import job_status
+
+PRESETS = {"comparison": 8 * 30 * 3, "tuning": 14 * 3 * 30, "particles": 3 * 6 * 10,
+           "ga_generations": 6 * 10, "pso_iterations": 6 * 10, "runs": 2 * 30,
+           "equal_compute": None}
+
+
+def _check(folder, n):
+    runs = [json.loads((folder / str(i) / "metrics.json").read_text()) for i in range(n)]
+    assert sorted(m["seed"] for m in runs) == list(range(n))
+    status = job_status([folder])
+    assert status.expected == n and status.complete
+    return runs
+
+
+@pytest.mark.sim
+def test_joblib_launcher_runs_jobs_in_parallel_processes(tmp_path):
+    proc = sweep(tmp_path / "sweep", tmp_path / "cache", "variant=fastslam1", "seed=0,1",
+                 "hydra/launcher=joblib", "hydra.launcher.n_jobs=2")
+    assert "Joblib.Parallel" in proc.stdout + proc.stderr
+    runs = _check(tmp_path / "sweep", 2)
+    assert all(m["cache"] == "miss" for m in runs)
+
+
+@pytest.mark.sim
+def test_submitit_local_launcher(tmp_path):
+    proc = sweep(tmp_path / "sweep", tmp_path / "cache", "variant=fastslam1", "seed=0,1",
+                 "hydra/launcher=submitit_local")
+    assert "Submitit 'local' sweep" in proc.stdout + proc.stderr
+    _check(tmp_path / "sweep", 2)
+
+
+@pytest.mark.sim
+@pytest.mark.skipif(importlib.util.find_spec("hydra_plugins.hydra_ray_launcher") is None,
+                    reason="hydra-ray-launcher not installed (pip install '.[ray]')")
+def test_ray_launcher(tmp_path):
+    sweep(tmp_path / "sweep", tmp_path / "cache", "variant=fastslam1", "seed=0,1",
+          "hydra/launcher=ray")
+    _check(tmp_path / "sweep", 2)
+
+
+def test_the_slurm_example_config_composes():
+    with initialize_config_dir(version_base="1.3", config_dir=str(conf_dir())):
+        cfg = compose("config", overrides=["hydra/launcher=slurm"], return_hydra_config=True)
+    launcher = cfg.hydra.launcher
+    assert launcher._target_.endswith("SlurmLauncher")
+    assert launcher.cpus_per_task == 1 and launcher.array_parallelism == 128
+
+
+@pytest.mark.parametrize("name", sorted(PRESETS))
+def test_every_preset_composes_and_defines_its_sweep(name):
+    from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+    from hydra.core.override_parser.overrides_parser import OverridesParser
+
+    with initialize_config_dir(version_base="1.3", config_dir=str(conf_dir())):
+        cfg = compose("config", overrides=[f"+experiment={name}"], return_hydra_config=True)
+    assert cfg.cache is True and cfg.reference is True and cfg.world.loops == 1
+    params = OmegaConf.to_container(cfg.hydra.sweeper.params)
+    parsed = OverridesParser.create().parse_overrides([f"{k}={v}" for k, v in params.items()])
+    jobs = BasicSweeper.split_arguments(parsed, None)[0]
+    if PRESETS[name] is not None:
+        assert len(jobs) == PRESETS[name]
+    seeds = {o for job in jobs for o in job if o.startswith("seed=")}
+    held_out = name != "tuning"
+    assert all((int(s[5:]) >= 100) == held_out for s in seeds)
+    # every variant a preset names exists
+    variants = {o.split("=", 1)[1] for job in jobs for o in job if o.startswith("variant=")}
+    assert variants and all((conf_dir() / "variant" / f"{v}.yaml").is_file() for v in variants)
