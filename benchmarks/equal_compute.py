@@ -3,24 +3,29 @@
     python benchmarks/equal_compute.py                     # tuning seeds 0 1, webmap one loop
     python benchmarks/equal_compute.py --seeds 0 1 2 --counts 50 100 200 500 1000 2000
 
-Runs the app (``testbed.app.run.run``, the episode cache on) on the webmap, one loop, tuning
-seeds: each hybrid at its preset particle count and FastSLAM 1.0 / 2.0 at a few counts; takes
-the median ``filter_us_per_step`` over seeds; interpolates each FastSLAM's time between the
-measured counts (piecewise linear in log M and log time, the measured times made monotone) and
-solves for the M whose time equals each hybrid's. Prints the table
-and the ``conf/variant/*_eq_*.yaml`` particle counts. Timing on a shared machine is noisy: run
-it on an idle one.
+Gets the webmap one-loop physics episodes of the tuning seeds through the app's episode cache,
+then times each variant's filter over them in this process with ``time.process_time`` (CPU
+time of this process, one BLAS thread: robust to other jobs sharing the machine, unlike wall
+time): each hybrid at its preset particle count, FastSLAM 1.0 / 2.0 at a few counts. Takes the
+median over seeds, interpolates each FastSLAM's time between its counts (piecewise linear in
+log M and log time, made monotone) and prints the M whose time equals each hybrid's, for
+``conf/variant/*_eq_*.yaml``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import tempfile
+import time
 from pathlib import Path
 
-import numpy as np
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+    os.environ.setdefault(_var, "1")
+
+import numpy as np  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
@@ -30,40 +35,57 @@ SHORT = {"ga_fastslam": "ga", "pso_fastslam": "pso", "ga_pso_fastslam": "gapso",
          "ga_pso_fastslam_c": "gapso_c"}
 
 
-def filter_us(variant: str, seed: int, particles: int | None, tmp: Path, extra=()) -> float:
+def _compose(overrides):
     from hydra import compose, initialize_config_dir
 
     from testbed.app.config import conf_dir
-    from testbed.app.run import run
 
-    overrides = [f"variant={variant}", f"seed={seed}", "world.loops=1", "cache=true",
-                 "plots=false", "progress=false", *extra]
-    if particles is not None:
-        overrides.append(f"variant.particles={particles}")
     with initialize_config_dir(version_base="1.3", config_dir=str(conf_dir()), job_name="eq"):
-        cfg = compose(config_name="config", overrides=overrides)
-    out = tmp / f"{variant}-{particles}-{seed}"
-    return float(run(cfg, out, overrides)["filter_us_per_step"])
+        return compose(config_name="config", overrides=overrides)
+
+
+def episode_and_noise(seed: int, tmp: Path):
+    """The seed's webmap one-loop episode (through the cache) and the nominal assumed noise."""
+    from hybridslam.episode import load_episode
+    from testbed.app.config import build_settings
+    from testbed.app.run import assumed_noise, run
+
+    over = [f"seed={seed}", "world.loops=1", "cache=true", "plots=false", "progress=false",
+            "variant=dead_reckoning"]
+    run(_compose(over), tmp / f"ep{seed}", over)
+    nominal, _, _ = assumed_noise(build_settings(_compose(over), over))
+    return load_episode(tmp / f"ep{seed}" / "episode.npz"), nominal
+
+
+def cpu_us_per_step(variant: str, particles, episode, nominal, seed: int) -> float:
+    from omegaconf import OmegaConf
+
+    from hybridslam.variants import run_variant
+
+    spec = OmegaConf.to_container(_compose([f"variant={variant}"]).variant, resolve=True)
+    if particles is not None:
+        spec["particles"] = int(particles)
+    spec["odometry_cov"], spec["observation_cov"] = (c.tolist() for c in nominal)
+    t0 = time.process_time()
+    run_variant(episode, spec, seed)
+    return 1e6 * (time.process_time() - t0) / episode.n_steps
 
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
-    p.add_argument("--counts", type=int, nargs="+", default=[20, 50, 100, 200, 400, 1000, 2000])
+    p.add_argument("--counts", type=int, nargs="+", default=[50, 100, 200, 400, 800, 1600])
     args = p.parse_args(argv)
-    times = {}
     with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
-        for v in HYBRIDS:
-            times[v] = float(np.median([filter_us(v, s, None, tmp) for s in args.seeds]))
-        fits = {}
-        for v in ("fastslam1", "fastslam2"):
-            us = [float(np.median([filter_us(v, s, m, tmp) for s in args.seeds]))
-                  for m in args.counts]
-            fits[v] = us
-    print(f"filter time per control step [us], median over seeds {args.seeds}, webmap one loop")
+        data = [(s, *episode_and_noise(s, Path(tmp))) for s in args.seeds]
+    times = {v: float(np.median([cpu_us_per_step(v, None, e, n, s) for s, e, n in data]))
+             for v in HYBRIDS}
+    fits = {v: [float(np.median([cpu_us_per_step(v, m, e, n, s) for s, e, n in data]))
+                for m in args.counts] for v in ("fastslam1", "fastslam2")}
+    print(f"filter CPU time per control step [us], median over seeds {args.seeds}, "
+          "webmap one loop (physics episodes)")
     for v, t in times.items():
-        print(f"  {v:<20} M = 100 {t:9.0f}")
+        print(f"  {v:<20} M = 100: {t:.0f}")
     counts = {}
     for v, us in fits.items():
         print(f"  {v:<20} " + "  ".join(f"M = {m}: {u:.0f}" for m, u in zip(args.counts, us,
@@ -72,7 +94,7 @@ def main(argv=None) -> int:
         for h, t in times.items():
             m = np.exp(np.interp(np.log(t), mono, np.log(args.counts)))
             counts[f"{v}_eq_{SHORT[h]}"] = max(1, int(round(m)))
-    print("equal-compute particle counts:")
+    print("equal-compute particle counts (conf/variant/*_eq_*.yaml):")
     print(json.dumps(counts, indent=1))
     return 0
 
