@@ -181,14 +181,19 @@ def cached_simulation(s, simulate, enabled: bool, root=None):
     simulator outcome (waypoints, contacts) and zero physics/sensing/control wall times (none
     was spent); ``CacheInfo.saved_wall_s`` is the wall time the original simulation took.
     """
+    key, cond = simulation_key(s), condition_key(s)
+
+    def fresh():
+        episode, result, extra = simulate(s)
+        # provenance for a later replay of the file (the arrays, and so the hash, are untouched)
+        episode.meta.update(episode_key=key, condition_key=cond)
+        return episode, result, extra
+
     if s.sim.steer_by == "estimate":
-        episode, result, extra = simulate(s)
-        return episode, result, extra, CacheInfo("closed-loop" if enabled else "off")
+        return (*fresh(), CacheInfo("closed-loop" if enabled else "off"))
     if not enabled:
-        episode, result, extra = simulate(s)
-        return episode, result, extra, CacheInfo("off")
+        return (*fresh(), CacheInfo("off"))
     cache = EpisodeCache(cache_root(root))
-    key = simulation_key(s)
     with cache.lock(key):
         episode = cache.load(key)
         if episode is not None:
@@ -199,9 +204,8 @@ def cached_simulation(s, simulate, enabled: bool, root=None):
             extra["simulation_skipped_wall_s"] = saved
             return episode, None, extra, CacheInfo("hit", str(cache.path(key)), saved)
         t0 = time.perf_counter()
-        episode, result, extra = simulate(s)
+        episode, result, extra = fresh()
         episode.meta["sim_outcome"] = {k: extra[k] for k in OUTCOME_KEYS if k in extra}
         episode.meta["sim_wall_s"] = time.perf_counter() - t0
         path = cache.store(key, episode)
-        episode.meta["episode_key"] = key
         return episode, result, extra, CacheInfo("miss", str(path))
