@@ -6,7 +6,7 @@
 #   hybridslam-run -m +experiment=tuning hydra/launcher=joblib
 #   hybridslam-report multirun/tuning/DATE/TIME
 # Labels carry the threshold (e.g. "fastslam1_eq_ga resample_threshold=0.5"); the soft
-# variants' rows at threshold 0.75 are the comparison's on tuning seeds. 13 variants x 3
+# variants' rows at threshold 0.75 are the comparison's on tuning seeds. 14 variants x 3
 # thresholds x 30 seeds = 1170 jobs.
 cache: true
 reference: true
