@@ -7,7 +7,7 @@
 #   hybridslam-report multirun/tuning/DATE/TIME
 # Labels carry the threshold (e.g. "fastslam1_eq_ga resample_threshold=0.5"); the soft
 # variants' rows at threshold 0.75 are the comparison's on tuning seeds. 14 variants x 3
-# thresholds x 30 seeds = 1170 jobs.
+# thresholds x 30 seeds = 1260 jobs.
 cache: true
 reference: true
 plots: false

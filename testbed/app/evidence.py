@@ -12,7 +12,8 @@ The app's options of this layer (``conf/config.yaml``)::
 :func:`identity_metrics` gives the keys every ``metrics.json`` carries for the report:
 ``episode_sha256`` (the data the filter saw), ``episode_key`` (the config that made it; None
 for a recorded dataset or a replayed file that does not record one), ``condition_key`` (the
-same without the seed), ``filter_seed`` and ``cache``. :func:`write_nees_csv` writes
+same without the seed), ``filter_seed`` and ``cache``. A replayed or cached run also records
+``filter_cpu_us_per_step`` (:func:`cpu_us_per_step`). :func:`write_nees_csv` writes
 ``nees.csv``, the pose and position NEES at every ``stride``-th step (at most
 :data:`NEES_ROWS` rows), for the report's NEES-over-time figure and its share of steps in
 the chi-square band.
@@ -79,6 +80,14 @@ def identity_metrics(episode, keys: tuple[str | None, str | None], opts: Evidenc
         "filter_seed": int(opts.filter_seed),
         "cache": cache_status,
     }
+
+
+def cpu_us_per_step(cpu0: float, episode) -> float:
+    """CPU time of this process since ``cpu0`` (``time.process_time``) per control step [us]:
+    the filter's cost without the wall-time noise of other jobs sharing the machine."""
+    import time
+
+    return 1e6 * (time.process_time() - cpu0) / max(episode.n_steps, 1)
 
 
 def write_nees_csv(path: Path, result, episode) -> Path | None:

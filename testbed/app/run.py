@@ -278,10 +278,12 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
             spec["record_weights"] = True
         bar = _Bar(_progress_enabled(s.progress), episode.n_steps,
                    f"filtering with {spec.get('name')}")
+        cpu0 = time.process_time()
         try:
             result = run_variant(episode, spec, ev.filter_seed, progress=bar.callback)
         finally:
             bar.close()
+        extra["filter_cpu_us_per_step"] = evidence.cpu_us_per_step(cpu0, episode)
     metrics = {
         "variant": result.variant,
         "world": world_name,

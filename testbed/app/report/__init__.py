@@ -10,7 +10,7 @@ within an episode first (:mod:`.tables`), and writes into ``--out`` (default: th
 
 - ``summary.csv``: one row per group, variant and metric: n, mean, 95 % t margin, % vs the
   baseline, paired Wilcoxon p, within-episode (filter seed) SD, NEES mean / median / share in
-  the chi-square band, ESS, final ancestors, filter time per step;
+  the chi-square band, ESS, final ancestors, filter wall and CPU time per step;
 - ``summary.md``: the same as tables (also printed), with the job line first;
 - ``figures/GROUP_KIND.png`` (:mod:`.figures`).
 
@@ -39,7 +39,7 @@ __all__ = ["CSV_COLUMNS", "ReportError", "Run", "JobStatus", "main", "report"]
 CSV_COLUMNS = ("group", "condition_key", "variant", "baseline", "paired", "metric",
                "n_episodes", "n_runs", "mean", "margin", "percent_vs_baseline", "wilcoxon_p",
                "filter_seed_sd", "nees_mean", "nees_median", "nees_in_band", "neff_mean",
-               "ancestors_final", "us_per_step")
+               "ancestors_final", "us_per_step", "cpu_us_per_step")
 
 
 def _f(x, fmt="{:.3f}"):
@@ -67,7 +67,7 @@ def markdown(status: JobStatus, groups, rows_by_group, figures) -> str:
         for metric in dict.fromkeys(r["metric"] for r in rows):
             lines += [f"### {metric}", "",
                       "| variant | n | mean | vs baseline | p | fs sd | NEES mean / median | "
-                      "NEES band | ESS | ancestors | us/step |",
+                      "NEES band | ESS | ancestors | us/step (CPU) |",
                       "|---|---|---|---|---|---|---|---|---|---|---|"]
             for r in rows:
                 if r["metric"] != metric:
@@ -79,7 +79,7 @@ def markdown(status: JobStatus, groups, rows_by_group, figures) -> str:
                     f"{_f(r['filter_seed_sd'])} | {_f(r['nees_mean'], '{:.3g}')} / "
                     f"{_f(r['nees_median'], '{:.3g}')} | {_f(r['nees_in_band'], '{:.2f}')} | "
                     f"{_f(r['neff_mean'], '{:.1f}')} | {_f(r['ancestors_final'], '{:.1f}')} | "
-                    f"{_f(r['us_per_step'], '{:.0f}')} |")
+                    f"{_f(r['us_per_step'], '{:.0f}')} ({_f(r['cpu_us_per_step'], '{:.0f}')}) |")
             lines.append("")
         for path in figures.get(g.name, []):
             lines.append(f"![{path.stem}](figures/{path.name})")

@@ -217,8 +217,11 @@ def _front(x, y):
 
 def fig_pareto(path, g, rows):
     metrics = [m for m in ("rmse_pose_m", "rmse_pose_ref_m") if _rows(rows, m)]
-    pts = {m: [r for r in _rows(rows, m) if np.isfinite(r["us_per_step"])
-               and r["us_per_step"] > 0] for m in metrics}
+    # CPU time where every run recorded it (robust to other jobs' load), else wall time
+    cost = "cpu_us_per_step" if all(np.isfinite(r["cpu_us_per_step"]) for r in rows) \
+        else "us_per_step"
+    pts = {m: [r for r in _rows(rows, m) if np.isfinite(r[cost]) and r[cost] > 0]
+           for m in metrics}
     metrics = [m for m in metrics if len(pts[m]) >= 2]
     if not metrics:
         return False
@@ -226,7 +229,7 @@ def fig_pareto(path, g, rows):
     fig, axes = plt.subplots(1, len(metrics), figsize=(5.5 * len(metrics), 4), squeeze=False)
     for ax, metric in zip(axes[0], metrics, strict=True):
         rs = pts[metric]
-        x = np.array([r["us_per_step"] for r in rs])
+        x = np.array([r[cost] for r in rs])
         y = np.array([r["mean"] for r in rs])
         ax.errorbar(x, y, yerr=[np.nan_to_num(r["margin"]) for r in rs], fmt="o", capsize=3)
         for xi, yi, r in zip(x, y, rs, strict=True):
@@ -235,7 +238,8 @@ def fig_pareto(path, g, rows):
         keep = _front(x, y)
         ax.plot(x[keep], y[keep], "r-", lw=1, label="Pareto front")
         ax.set_xscale("log")
-        ax.set_xlabel("filter time per control step [us]")
+        ax.set_xlabel(f"filter {'CPU' if cost.startswith('cpu') else 'wall'} time per control "
+                      "step [us]")
         ax.set_ylabel(f"{metric} (mean ± 95 % t margin)")
         ax.legend(fontsize=8)
     axes[0][0].set_title(f"{g.name}: accuracy against cost", loc="left", fontsize=9)

@@ -26,7 +26,7 @@ REQUIRED = ("variant", "seed", "particles", "episode_sha256")
 NUMERIC = ("rmse_pose_m", "rmse_landmarks_m", "rmse_pose_aligned_m", "rmse_landmarks_aligned_m",
            "rmse_pose_ref_m", "rmse_landmarks_ref_m", "reference_rmse_pose_m",
            "nees_pose_mean", "nees_pose_median", "neff_mean", "ancestors_final",
-           "filter_us_per_step", "particles", "seed")
+           "filter_us_per_step", "filter_cpu_us_per_step", "particles", "seed")
 
 
 class ReportError(HybridSlamError):

@@ -17,7 +17,8 @@
   Student-t margin, ``(baseline - variant) / baseline * 100`` of the means, two-sided paired
   Wilcoxon p over episodes; NEES mean (of the runs' ``nees_pose_mean``), median (of their
   ``nees_pose_median``) and share of steps in the 95 % chi-square(3) band (from each run's
-  ``nees.csv``), ESS, final ancestors and filter time per step averaged over runs.
+  ``nees.csv``), ESS, final ancestors and filter time per step (wall, and CPU where the runs
+  recorded it) averaged over runs.
 """
 
 from __future__ import annotations
@@ -205,6 +206,8 @@ def summary_rows(g: Group, baseline: str, metrics=DEFAULT_METRICS) -> list[dict]
             "neff_mean": _nanmean([_value(r, "neff_mean") for r in all_runs]),
             "ancestors_final": _nanmean([_value(r, "ancestors_final") for r in all_runs]),
             "us_per_step": _nanmean([_value(r, "filter_us_per_step") for r in all_runs]),
+            "cpu_us_per_step": _nanmean([_value(r, "filter_cpu_us_per_step")
+                                         for r in all_runs]),
         }
         for metric in present:
             row = dict(common, metric=metric, mean=float("nan"), margin=float("nan"),
