@@ -73,6 +73,7 @@ def test_the_cache_simulates_each_episode_once_and_the_second_variant_hits(base_
     hits = [m for m in runs if m["cache"] == "hit"]
     assert all(m["physics_wall_s"] == 0.0 and m["simulation_skipped_wall_s"] > 0 for m in hits)
     assert all(m["waypoints_reached"] is True for m in runs)  # the stored outcome is reported
+    assert all(m["filter_cpu_us_per_step"] > 0 for m in runs)
     # one episode per seed, shared by every variant and filter seed; filter seeds differ
     for s in range(3):
         of_seed = [m for m in runs if m["seed"] == s]
