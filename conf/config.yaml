@@ -25,6 +25,14 @@ defaults:
 #   plots     write map.png and errors.png
 #   record.weights  save every epoch's log weights before and after each GA/PSO stage
 #             (weights.npz) and plot how the stages changed them (weights.png)
+#   filter_seed  the filter's seed; null = seed (several filter seeds on one episode measure
+#             the filter's own Monte Carlo spread; the report averages them within an episode)
+#   cache, cache_dir  record once, replay many (testbed/app/cache.py): each simulated episode
+#             is stored by its episode_key and loaded by every later run of that key (never
+#             for a closed loop); cache_dir null = $HYBRIDSLAM_CACHE_DIR or the user cache dir
+#   reference, reference_particles, reference_seed  the posterior reference (docs/metrics.md):
+#             FastSLAM 1.0 with many particles, once per episode; adds rmse_pose_ref_m and
+#             rmse_landmarks_ref_m
 
 hydra:
   run:

@@ -202,6 +202,13 @@ class AppConfig:
     # {"name": "waypoints"}, or task=navigate's NavigateSchema (its file's defaults list)
     task: Any = field(default_factory=lambda: {"name": "waypoints"})
     planner: PlannerSchema = field(default_factory=PlannerSchema)
+    # testbed.app.evidence: filter seed, episode cache, posterior reference
+    filter_seed: int | None = None
+    cache: bool = False
+    cache_dir: str | None = None
+    reference: bool = False
+    reference_particles: int = 10_000
+    reference_seed: int = 0
 
 
 @dataclass(frozen=True)

@@ -30,7 +30,9 @@ from hybridslam.evaluation import evaluate
 from hybridslam.result import RunResult
 from hybridslam.variants import run_variant
 
-from . import outputs, viz
+from . import evidence, outputs, viz
+from . import reference as posterior_reference
+from .cache import CacheInfo
 from .config import Settings, build_settings
 from .noise import assumed_noise
 from .paths import conf_dir
@@ -92,12 +94,14 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
     """
     t_start = time.perf_counter()
     s = build_settings(cfg, overrides)
+    ev = evidence.options(cfg, s.seed)
     out = Path(output_dir)
     out.mkdir(parents=True, exist_ok=True)
     # the snapshots of the animation / Rerun recording: a closed loop filters while it
     # simulates, so its collector exists first (a source that does not filter ignores it)
     snap = viz.snapshot_collector(s) if s.mode == "simulate" else None
-    src = SOURCES[s.mode](s, [snap] if snap else [])
+    src = SOURCES[s.mode](s, [snap] if snap else [], ev)
+    cache_info = src.cache or CacheInfo("not-simulated")
     episode, result = src.episode, src.result
     _write_episode(episode, out, s.episode)
 
@@ -112,11 +116,15 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         bar = Bar(progress_enabled(s.progress), episode.n_steps,
                   f"filtering with {spec.get('name')}")
         snap = viz.snapshot_collector(s, episode)
+        cpu0 = time.process_time()
         try:
-            result = run_variant(episode, spec, s.seed, progress=bar.callback,
+            result = run_variant(episode, spec, ev.filter_seed, progress=bar.callback,
                                  collect=[snap] if snap else [])
         finally:
             bar.close()
+        filter_cpu = {"filter_cpu_us_per_step": evidence.cpu_us_per_step(cpu0, episode)}
+    else:
+        filter_cpu = {}
     metrics = {
         "variant": result.variant,
         "world": src.world_name,
@@ -127,6 +135,11 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         "steer_by": src.steer_by,
     }
     metrics.update(evaluate(result, episode))
+    metrics["seed"] = s.seed  # evaluate() reports the filter's seed
+    metrics.update(evidence.identity_metrics(episode, src.keys, ev, cache_info.status))
+    metrics.update(posterior_reference.reference_metrics(episode, result, nominal, ev,
+                                                         metrics["mode"]))
+    metrics.update(filter_cpu)
     extra = dict(src.extra)
     nav_record = extra.pop("_nav", None)  # task=navigate: what the plot and plans.json need
     metrics.update(extra)
@@ -138,6 +151,7 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
     })
     outputs.write_metrics(out / "metrics.json", metrics)
     _write_tables(out, result, episode)
+    evidence.write_nees_csv(out / "nees.csv", result, episode)
     if s.record_weights:
         _write_weights(out, result, s.plots)
     if s.plots:
@@ -151,6 +165,9 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
     if snap is not None:
         viz.write(out, s, result, episode, snap, progress=progress_enabled(s.progress))
     print(_summary(metrics, out))
+    print(cache_info.line())
+    if posterior_reference.describe(metrics):
+        print(posterior_reference.describe(metrics))
     return metrics
 
 

@@ -63,6 +63,8 @@ class Sourced:
     recorded : bool
         The episode's own covariances may be the estimator's (replay, dataset); a simulated
         episode records the config's noise.
+    cache, keys : what the episode cache did (:class:`testbed.app.cache.CacheInfo`) and the
+        simulation's identity keys; None and ``(None, None)`` for a replay or a dataset
     """
 
     episode: Episode
@@ -71,6 +73,8 @@ class Sourced:
     world_name: str
     steer_by: str | None
     recorded: bool
+    cache: object = None  # testbed.app.cache.CacheInfo of a simulation, else None
+    keys: tuple = (None, None)  # (episode_key, condition_key) of a simulation
 
 
 def _expected_steps(s) -> int:
@@ -82,9 +86,23 @@ def _expected_steps(s) -> int:
     return max(1, min(cap, int(length / s.controller.speed * s.sim.control_hz)))
 
 
-def from_simulation(s, collect=()) -> Sourced:
-    """Simulate ``s.world``; in closed loop (``sim.steer_by=estimate``) the filter runs inside,
-    with the extra collectors ``collect``."""
+def from_simulation(s, collect=(), ev=None) -> Sourced:
+    """Simulate ``s.world``, through the episode cache when ``ev.cache`` (the evidence options,
+    :mod:`testbed.app.evidence`); in closed loop (``sim.steer_by=estimate``) the filter runs
+    inside, with the extra collectors ``collect`` and the seed ``ev.filter_seed``, and nothing
+    is cached."""
+    from .cache import cached_simulation, condition_key, simulation_key
+
+    seed = s.seed if ev is None else ev.filter_seed
+    episode, result, extra, info = cached_simulation(
+        s, lambda s_: _simulate(s_, collect, seed), ev is not None and ev.cache,
+        None if ev is None else ev.cache_dir)
+    return Sourced(episode, result, extra, s.world.name, s.sim.steer_by, recorded=False,
+                   cache=info, keys=(simulation_key(s), condition_key(s)))
+
+
+def _simulate(s, collect, filter_seed):
+    """``(episode, closed-loop RunResult or None, extra metrics)`` of one simulation."""
     from ..sim.simulate import simulate
 
     closed = s.sim.steer_by == "estimate"
@@ -92,7 +110,7 @@ def from_simulation(s, collect=()) -> Sourced:
     if closed:
         _, (odo_cov, obs_cov), _ = assumed_noise(s)
         estimator = ClosedLoopEstimator(s.filter_config, s.world.start_pose, odo_cov, obs_cov,
-                                        s.seed, collect=collect)
+                                        filter_seed, collect=collect)
     navigator, sim_cfg = None, s.sim
     if s.task is not None:  # task=navigate (testbed/app/navigation.py)
         from .navigation import limited_sim, make_navigator
@@ -129,7 +147,7 @@ def from_simulation(s, collect=()) -> Sourced:
         from .navigation import navigation_results
 
         extra.update(navigation_results(navigator, sim, s))
-    return Sourced(sim.episode, result, extra, s.world.name, s.sim.steer_by, recorded=False)
+    return sim.episode, result, extra
 
 
 def _world_name(episode: Episode, path: Path) -> str:
@@ -139,7 +157,7 @@ def _world_name(episode: Episode, path: Path) -> str:
     return str(episode.meta.get("world_name") or path.stem)
 
 
-def from_replay(s, collect=()) -> Sourced:
+def from_replay(s, collect=(), ev=None) -> Sourced:
     """Load the recorded episode ``s.episode``."""
     episode = load_episode(s.episode)
     extra = {k: episode.meta[k] for k in REPLAYED_META if k in episode.meta}
@@ -149,7 +167,7 @@ def from_replay(s, collect=()) -> Sourced:
                    recorded=True)
 
 
-def from_dataset(s, collect=()) -> Sourced:
+def from_dataset(s, collect=(), ev=None) -> Sourced:
     """Load the recorded dataset ``s.dataset`` names."""
     episode = episode_from_dataset(s.dataset)
     extra = {"filter_initial_pose": episode.initial_pose.tolist()}
