@@ -46,7 +46,7 @@ from scipy.stats import chi2
 
 from .checks import check_keys
 from .errors import ConfigError
-from .gaussian import det2, log_gaussian_2d, mahalanobis2_2d, sandwich
+from .gaussian import LOG_2PI, det2, mahalanobis2_2d, sandwich
 from .models.observation import innovation, observation_jacobians, predict_observation
 
 __all__ = [
@@ -59,6 +59,7 @@ __all__ = [
     "greedy_assign",
     "in_view",
     "new_landmark_log_likelihood",
+    "range_candidates",
 ]
 
 
@@ -146,9 +147,65 @@ def compatibility(poses, z, means, covs, known, observation_cov, pose_covs=None)
             S_z = S_z + sandwich(Hx, pose_covs[:, None])
         nu = innovation(z[None, :, None, :], z_pred[:, None])  # (M, J, N, 2)
         d2 = mahalanobis2_2d(nu, S_z[:, None])
-        ll = log_gaussian_2d(nu, S_z[:, None])
+        # = log_gaussian_2d(nu, S_z): its expression, from the same d2 and one log per slot
+        ll = -0.5 * (d2 + np.log(det2(S_z))[:, None]) - LOG_2PI
     ok = known[:, None, :] & np.isfinite(d2)
     return np.where(ok, d2, np.inf), np.where(ok, ll, -np.inf)
+
+
+def range_candidates(poses, z, means, covs, known, observation_cov, d2_max, pose_covs=None):
+    """The landmarks that can pass a gate ``d2 <= d2_max``: a spatial pre-gate, O(M N).
+
+    For a symmetric positive definite ``S_z`` and any unit vector ``e``,
+    ``nu^T S_z^-1 nu >= (e^T nu)^2 / (e^T S_z e)`` (Cauchy-Schwarz). With ``e`` the range axis,
+    ``d2 <= d2_max`` needs ``|z_range - r_n| <= sqrt(d2_max S_z[0, 0])``, and since the range
+    row of ``H_m`` is a unit vector (and that of ``H_x`` too, with a zero heading entry)::
+
+        S_z[0, 0] <= tr S_n + R[0, 0] + tr P_m[:2, :2]
+
+    So landmark n of particle m is a candidate only if its predicted range lies within
+    ``[min_j z_range - g, max_j z_range + g]``, ``g = sqrt(d2_max (max_n tr S_n + R00 +
+    tr P_xy))``: the landmarks in an annulus around the particle, its sensor's reach. Every
+    pair the chi-square gate (or the new-landmark threshold, with ``d2_max`` the larger)
+    could accept is kept, so associations do not change.
+
+    Parameters
+    ----------
+    poses : (M, 3); z : (J, 2); means, covs, known : (M, N, 2), (M, N, 2, 2), (M, N)
+    observation_cov : (2, 2); d2_max : float; pose_covs : (M, 3, 3) or None
+
+    Returns
+    -------
+    slots : (M, K) int64 candidate slots of each particle in increasing order (padded with 0);
+    valid : (M, K) bool, False on the padding. ``K`` is the largest count over particles.
+    """
+    m = poses.shape[0]
+    if len(z) == 0 or means.shape[1] == 0:
+        return np.zeros((m, 0), dtype=np.int64), np.zeros((m, 0), dtype=bool)
+    dx = means[..., 0] - poses[:, None, 0]
+    dy = means[..., 1] - poses[:, None, 1]
+    q = dx * dx + dy * dy
+    # g per particle (its largest landmark spread): looser than per landmark, fewer passes
+    spread = np.max(np.where(known, covs[..., 0, 0] + covs[..., 1, 1], 0.0), axis=1,
+                    initial=0.0) + observation_cov[0, 0]
+    if pose_covs is not None:
+        spread = spread + pose_covs[:, 0, 0] + pose_covs[:, 1, 1]
+    # a relative and an absolute slack keep the test conservative under rounding
+    g = np.sqrt(d2_max * np.abs(spread)) * (1.0 + 1e-6) + 1e-9
+    hi = (np.max(z[:, 0]) + g) ** 2 * (1.0 + 1e-9)
+    lo = np.maximum(np.min(z[:, 0]) - g, 0.0) ** 2 * (1.0 - 1e-9)
+    with np.errstate(invalid="ignore"):
+        near = known & (q <= hi[:, None]) & (q >= lo[:, None])
+    count = near.sum(axis=1)
+    k = int(count.max(initial=0))
+    rr, nn = np.nonzero(near)  # row-major: each particle's slots in increasing order
+    start = np.cumsum(count) - count
+    col = np.arange(rr.size) - start[rr]
+    slots = np.zeros((m, k), dtype=np.int64)
+    valid = np.zeros((m, k), dtype=bool)
+    slots[rr, col] = nn
+    valid[rr, col] = True
+    return slots, valid
 
 
 def greedy_assign(loglik, gated) -> np.ndarray:
@@ -267,28 +324,41 @@ class UnknownAssociation:
         p.ensure_association_arrays()
         m = p.size
         rows = np.arange(m)
-        d2, ll = compatibility(p.poses, z, p.means, p.covs, p.known, observation_cov, pose_covs)
-        assigned = greedy_assign(ll, d2 <= o.gate_d2)
+        # pre-gate: only landmarks in reach enter the (M, J, K) compatibility arrays; slots
+        # are in increasing order, so the greedy's ties resolve as over all N slots
+        cand, valid = range_candidates(p.poses, z, p.means, p.covs, p.known, observation_cov,
+                                       max(o.gate_d2, o.new_landmark_d2), pose_covs)
+        rc = rows[:, None]
+        d2, ll = compatibility(p.poses, z, p.means[rc, cand], p.covs[rc, cand], valid,
+                               observation_cov, pose_covs)
+        local = greedy_assign(ll, d2 <= o.gate_d2)
+        assigned = np.where(local >= 0, np.take_along_axis(cand, np.maximum(local, 0), axis=1)
+                            if cand.shape[1] else -1, -1)
         least = d2.min(axis=2) if d2.shape[2] else np.full(assigned.shape, np.inf)
         new = (assigned < 0) & (least > o.new_landmark_d2)
         ignored = (assigned < 0) & ~new
 
         sensor_range, half_fov = self._limits(z)
         if o.prune and p.capacity:
-            seen = np.zeros(p.known.shape, dtype=bool)
-            r, c = np.nonzero(assigned >= 0)
-            seen[r, assigned[r, c]] = True
-            tentative = p.known & (p.hits < o.confirm_hits)
-            view = in_view(p.poses, p.means, p.known, sensor_range, half_fov)
-            p.misses = p.misses + (tentative & view & ~seen)
-            drop = tentative & (p.misses >= o.max_misses)
-            p.known = p.known & ~drop
-            p.hits = np.where(drop, 0, p.hits)
-            p.misses = np.where(drop, 0, p.misses)
-            self.counts["pruned"] += int(drop.sum())
+            # only tentative landmarks can be missed or dropped: work on those entries alone
+            tr, tn = np.nonzero(p.known & (p.hits < o.confirm_hits))
+            if tr.size:
+                seen = np.zeros(p.known.shape, dtype=bool)
+                r, c = np.nonzero(assigned >= 0)
+                seen[r, assigned[r, c]] = True
+                zp = predict_observation(p.poses[tr], p.means[tr, tn])
+                view = (zp[:, 0] <= sensor_range) & (np.abs(zp[:, 1]) <= half_fov)  # in_view
+                p.misses[tr, tn] += view & ~seen[tr, tn]
+                d = p.misses[tr, tn] >= o.max_misses
+                dr, dn = tr[d], tn[d]
+                p.known[dr, dn] = False
+                p.hits[dr, dn] = 0
+                p.misses[dr, dn] = 0
+                self.counts["pruned"] += int(d.sum())
 
         p.ensure_capacity(int(np.max(p.known.sum(axis=1) + new.sum(axis=1), initial=0)))
-        slots = np.where(assigned >= 0, assigned, allocate_slots(p.known, new))
+        free = allocate_slots(p.known, new) if new.any() else 0
+        slots = np.where(assigned >= 0, assigned, free)
         used = ~ignored
         r, c = np.nonzero(used)
         p.hits[r, slots[r, c]] += 1

@@ -15,6 +15,7 @@ from hybridslam.association import (
     greedy_assign,
     in_view,
     new_landmark_log_likelihood,
+    range_candidates,
 )
 from hybridslam.config import FilterConfig
 from hybridslam.episode import Episode
@@ -62,6 +63,43 @@ def test_compatibility_matches_a_direct_computation_and_masks_unknown_slots():
         nu = innovation(z[j], predict_observation(poses[m], means[m, n]))
         assert d2[m, j, n] == pytest.approx(nu @ np.linalg.solve(S, nu))
         assert ll[m, j, n] == pytest.approx(multivariate_normal(np.zeros(2), S).logpdf(nu))
+
+
+def test_range_pregate_keeps_every_pair_the_gates_could_accept():
+    # random dense maps, poses near them, pose uncertainty: every (particle, obs, landmark)
+    # with d2 <= the threshold over the full map is among the pre-gate's candidates, and the
+    # greedy assignment over candidates equals the one over all slots
+    rng = np.random.default_rng(3)
+    m, n, j = 40, 300, 12
+    poses = np.column_stack([rng.uniform(-5, 5, (m, 2)), rng.uniform(-np.pi, np.pi, m)])
+    means = rng.uniform(-30, 30, (m, n, 2))
+    covs = np.broadcast_to(np.diag([0.3, 0.5]), (m, n, 2, 2)) * rng.uniform(0.1, 3, (m, n, 1, 1))
+    known = rng.random((m, n)) < 0.8
+    pose_covs = np.broadcast_to(np.diag([0.05, 0.05, 0.01]), (m, 3, 3)).copy()
+    # observations of landmarks of particle 0, with noise, plus clutter
+    pick = rng.choice(np.flatnonzero(known[0]), j, replace=False)
+    z = predict_observation(poses[0], means[0, pick]) + rng.normal(0, [0.3, 0.05], (j, 2))
+    z[: j // 3] = np.column_stack([rng.uniform(1, 20, j // 3), rng.uniform(-3, 3, j // 3)])
+    big_cov = OBS_COV * 100
+    d2_max = chi2.ppf(0.9999, 2)
+    for pc in (None, pose_covs):
+        d2, ll = compatibility(poses, z, means, covs, known, big_cov, pc)
+        cand, valid = range_candidates(poses, z, means, covs, known, big_cov, d2_max, pc)
+        assert cand.shape[1] < n  # it prunes
+        hit = np.zeros((m, n), dtype=bool)
+        hit[np.nonzero(valid)[0], cand[valid]] = True
+        need = (d2 <= d2_max).any(axis=1)
+        assert need.any() and not (need & ~hit).any()
+        full = greedy_assign(ll, d2 <= chi2.ppf(0.99, 2))
+        rows = np.arange(m)[:, None]
+        d2c, llc = compatibility(poses, z, means[rows, cand], covs[rows, cand], valid,
+                                 big_cov, pc)
+        local = greedy_assign(llc, d2c <= chi2.ppf(0.99, 2))
+        mapped = np.where(local >= 0, np.take_along_axis(cand, np.maximum(local, 0), 1), -1)
+        assert (full >= 0).any()
+        np.testing.assert_array_equal(mapped, full)
+        least_full = d2.min(axis=2) > d2_max
+        np.testing.assert_array_equal(least_full, d2c.min(axis=2) > d2_max)
 
 
 def test_greedy_takes_pairs_by_likelihood_one_per_landmark_and_per_particle():
