@@ -94,15 +94,19 @@ def ekf_update(poses, z, mu, S, known, observation_cov):
     mu_new, S_new : (M, J, 2), (M, J, 2, 2)
     """
     x = poses[:, None, :]
-    mu_init = inverse_observation(x, z)
-    G = inverse_observation_jacobian(x, z)
-    S_init = G @ observation_cov @ np.swapaxes(G, -1, -2)
     k = known[..., None]
-    # new landmarks are evaluated at their initial mean so that no garbage enters the algebra
-    mu = np.where(k, mu, mu_init)
-    S = np.where(k[..., None], S, S_init)
+    every = bool(np.all(known))  # the usual epoch: nothing new, no initial state to form
+    if not every:
+        mu_init = inverse_observation(x, z)
+        G = inverse_observation_jacobian(x, z)
+        S_init = G @ observation_cov @ np.swapaxes(G, -1, -2)
+        # new landmarks are evaluated at their initial mean so that no garbage enters the
+        # algebra
+        mu = np.where(k, mu, mu_init)
+        S = np.where(k[..., None], S, S_init)
     nu0, nu1, a, b, c, (p00, p01, p10, p11) = _innovation(x, z, mu, S, observation_cov)
-    loglik = np.sum(np.where(known, _log_density(nu0, nu1, a, b, c), 0.0), axis=-1)
+    ll = _log_density(nu0, nu1, a, b, c)
+    loglik = np.sum(ll if every else np.where(known, ll, 0.0), axis=-1)
 
     # K = (HS)^T S_z^-1, with S_z^-1 = [[c, -b], [-b, a]] / det
     det = a * c - b * b
@@ -119,6 +123,7 @@ def ekf_update(poses, z, mu, S, known, observation_cov):
     S_new[..., 0, 0] = S[..., 0, 0] - (k00 * p00 + k01 * p10)
     S_new[..., 0, 1] = S_new[..., 1, 0] = S[..., 0, 1] - (k00 * p01 + k01 * p11)
     S_new[..., 1, 1] = S[..., 1, 1] - (k10 * p01 + k11 * p11)
-    mu_new = np.where(k, mu_new, mu_init)
-    S_new = np.where(k[..., None], S_new, S_init)
+    if not every:
+        mu_new = np.where(k, mu_new, mu_init)
+        S_new = np.where(k[..., None], S_new, S_init)
     return loglik, mu_new, S_new

@@ -235,7 +235,13 @@ class ResamplingPolicy:
         self.policy = policy
         self.threshold = threshold
 
-    def __call__(self, log_weights, rng: np.random.Generator) -> np.ndarray | None:
-        if not should_resample(log_weights, self.policy, self.threshold):
+    def __call__(self, log_weights, rng: np.random.Generator, neff: float | None = None
+                 ) -> np.ndarray | None:
+        """Ancestor indices, or None. ``neff``: the ESS of ``log_weights`` where the caller
+        has it already (the filter reports it), so that it is not computed twice."""
+        if neff is None or self.policy != "ess":
+            if not should_resample(log_weights, self.policy, self.threshold):
+                return None
+        elif not neff < float(self.threshold) * np.shape(log_weights)[0]:
             return None
         return self.scheme(log_weights, rng)

@@ -194,7 +194,7 @@ class FastSLAM:
         for stage in self.stages["weights"]:
             stage(ctx)
         neff = effective_sample_size(ctx.particles.log_weights)
-        idx = self.resampling(ctx.particles.log_weights, self.rng)
+        idx = self.resampling(ctx.particles.log_weights, self.rng, neff)
         if idx is not None:
             ctx.resample(idx)
             self.prior_mean = self.prior_mean[idx]
@@ -206,7 +206,7 @@ class FastSLAM:
         return EpochReport(
             neff=float(neff),
             resampled=idx is not None,
-            ancestors=int(np.unique(self.particles.ancestors).size),
+            ancestors=int(np.count_nonzero(np.bincount(self.particles.ancestors))),
             record=ctx.record,
         )
 
