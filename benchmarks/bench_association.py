@@ -53,9 +53,8 @@ def scene(m: int, n: int, j: int, seed: int = 0):
     p = f.particles
     p.poses = pose + rng.normal(0, [0.1, 0.1, 0.02], (m, 3))
     p.ensure_capacity(2 * n)  # headroom: a doubling is amortised over many scans
-    p.means[:, :n] = truth + rng.normal(0, 0.1, (m, n, 2))
-    p.covs[:, :n] = np.eye(2) * rng.uniform(0.01, 0.04, (m, n, 1, 1))
-    p.known[:, :n] = True
+    p.set_maps(truth + rng.normal(0, 0.1, (m, n, 2)),
+               np.eye(2) * rng.uniform(0.01, 0.04, (m, n, 1, 1)), True, slots=np.arange(n))
     p.ensure_association_arrays()
     p.hits[:, :n] = 5  # confirmed: never pruned
     near = np.argsort(np.hypot(*(truth - pose[:2]).T))[:j]

@@ -326,11 +326,11 @@ class UnknownAssociation:
         rows = np.arange(m)
         # pre-gate: only landmarks in reach enter the (M, J, K) compatibility arrays; slots
         # are in increasing order, so the greedy's ties resolve as over all N slots
-        cand, valid = range_candidates(p.poses, z, p.means, p.covs, p.known, observation_cov,
+        known = p.known.copy()  # kept current through the pruning below
+        cand, valid = range_candidates(p.poses, z, p.means, p.covs, known, observation_cov,
                                        max(o.gate_d2, o.new_landmark_d2), pose_covs)
-        rc = rows[:, None]
-        d2, ll = compatibility(p.poses, z, p.means[rc, cand], p.covs[rc, cand], valid,
-                               observation_cov, pose_covs)
+        mu_c, S_c, _ = p.gather(cand)
+        d2, ll = compatibility(p.poses, z, mu_c, S_c, valid, observation_cov, pose_covs)
         local = greedy_assign(ll, d2 <= o.gate_d2)
         assigned = np.where(local >= 0, np.take_along_axis(cand, np.maximum(local, 0), axis=1)
                             if cand.shape[1] else -1, -1)
@@ -341,23 +341,25 @@ class UnknownAssociation:
         sensor_range, half_fov = self._limits(z)
         if o.prune and p.capacity:
             # only tentative landmarks can be missed or dropped: work on those entries alone
-            tr, tn = np.nonzero(p.known & (p.hits < o.confirm_hits))
+            tr, tn = np.nonzero(known & (p.hits < o.confirm_hits))
             if tr.size:
-                seen = np.zeros(p.known.shape, dtype=bool)
+                seen = np.zeros(known.shape, dtype=bool)
                 r, c = np.nonzero(assigned >= 0)
                 seen[r, assigned[r, c]] = True
-                zp = predict_observation(p.poses[tr], p.means[tr, tn])
+                zp = predict_observation(p.poses[tr], p.gather_pairs(tr, tn))
                 view = (zp[:, 0] <= sensor_range) & (np.abs(zp[:, 1]) <= half_fov)  # in_view
                 p.misses[tr, tn] += view & ~seen[tr, tn]
                 d = p.misses[tr, tn] >= o.max_misses
                 dr, dn = tr[d], tn[d]
-                p.known[dr, dn] = False
+                p.forget(dr, dn)
+                known[dr, dn] = False
                 p.hits[dr, dn] = 0
                 p.misses[dr, dn] = 0
                 self.counts["pruned"] += int(d.sum())
 
-        p.ensure_capacity(int(np.max(p.known.sum(axis=1) + new.sum(axis=1), initial=0)))
-        free = allocate_slots(p.known, new) if new.any() else 0
+        p.ensure_capacity(int(np.max(known.sum(axis=1) + new.sum(axis=1), initial=0)))
+        known = np.pad(known, ((0, 0), (0, p.capacity - known.shape[1])))  # grown slots: free
+        free = allocate_slots(known, new) if new.any() else 0
         slots = np.where(assigned >= 0, assigned, free)
         used = ~ignored
         r, c = np.nonzero(used)

@@ -1,18 +1,29 @@
-"""The particle set: one struct of arrays, ``M`` first.
+"""The particle set: one struct of arrays, ``M`` first, maps in shared copy-on-write pages.
 
-Every particle owns its map. Indexing with ancestor indices (:meth:`ParticleSet.take`) uses
-numpy fancy indexing, which copies every array, so no two particles share a buffer that a later
-update writes (the bug of shallow-copied particle objects).
+Poses, weights and the other per-particle arrays are plain ``(M, ...)`` arrays; indexing with
+ancestor indices (:meth:`ParticleSet.take`) copies them. The landmark maps live in pages of a
+:class:`~hybridslam.pages.PagePool` that resampled particles share until one of them writes a
+landmark (:mod:`hybridslam.pages`), so no particle ever sees another's update (the bug of
+shallow-copied particle objects) and resampling costs ``O(M x pages)``, not ``O(M x slots)``.
+
+Landmark state is read and written through these accessors (stable; stages and moves use them):
+
+- :meth:`ParticleSet.gather` ``(slots (M, J)) -> mu (M, J, 2), S (M, J, 2, 2), known (M, J)``
+  and :meth:`ParticleSet.gather_pairs` ``(rows (n,), slots (n,)) -> mu (n, 2)``;
+- :meth:`ParticleSet.set_maps` overwrites whole slots of every particle (hand-built scenes);
+- :meth:`ParticleSet.scatter` ``(rows (n,), slots (n,), mu (n, 2), S (n, 2, 2))`` writes
+  landmarks and marks them known; :meth:`ParticleSet.forget` ``(rows, slots)`` unmarks them;
+- :attr:`means`, :attr:`covs`, :attr:`known`: the whole maps ``(M, N, ...)`` as *read-only*
+  dense copies (the association's and the map estimate's view; a write raises).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from .pages import PAGE, PagePool, pages_for
 
-@dataclass
+
 class ParticleSet:
     """Particles of a Rao-Blackwellised landmark filter.
 
@@ -20,9 +31,9 @@ class ParticleSet:
     ----------
     poses : (M, 3) [m, m, rad]
     log_weights : (M,) unnormalised log importance weights
-    means : (M, N, 2) [m] landmark means; meaningful only where ``known``
-    covs : (M, N, 2, 2) [m^2] landmark covariances
-    known : (M, N) bool, whether particle m has landmark slot n in its map
+    means : (M, N, 2) [m] landmark means (read-only copy); meaningful only where ``known``
+    covs : (M, N, 2, 2) [m^2] landmark covariances (read-only copy)
+    known : (M, N) bool, whether particle m has landmark slot n in its map (read-only copy)
     ancestors : (M,) int, index of the initial particle each particle descends from
     pose_covs : (M, 3, 3) or None, the Gaussian pose uncertainty a particle carries between
         samples (FastSLAM 2.0 proposal, and the motion prior of corrected GA/PSO moves)
@@ -30,18 +41,26 @@ class ParticleSet:
         sightings of a tentative landmark (unknown association, :mod:`hybridslam.association`)
     lineage : (M,) int or None, index at the start of the current scan of the particle each
         particle descends from (unknown association traces the best particle's associations)
+    page_table : (M, n_pages) int64 page ids of each particle's map in its pool
     """
 
-    poses: np.ndarray
-    log_weights: np.ndarray
-    means: np.ndarray
-    covs: np.ndarray
-    known: np.ndarray
-    ancestors: np.ndarray
-    pose_covs: np.ndarray | None = None
-    hits: np.ndarray | None = None
-    misses: np.ndarray | None = None
-    lineage: np.ndarray | None = None
+    def __init__(self, poses, log_weights, ancestors, capacity: int = 8, pose_covs=None,
+                 hits=None, misses=None, lineage=None, pool: PagePool | None = None,
+                 page_table=None):
+        self.poses = poses
+        self.log_weights = log_weights
+        self.ancestors = ancestors
+        self.pose_covs = pose_covs
+        self.hits, self.misses, self.lineage = hits, misses, lineage
+        m = poses.shape[0]
+        self._capacity = int(capacity)
+        self.pool = pool if pool is not None else PagePool(2 * m * pages_for(capacity) + 2)
+        if page_table is None:
+            page_table = np.zeros((m, pages_for(capacity)), dtype=np.int64)  # all blank
+        self.page_table = page_table
+        # whether entry (m, g) of the table is row m's alone (writable in place)
+        self._owned = np.zeros(page_table.shape, dtype=bool)
+        self.pool.register(self)
 
     @classmethod
     def at_pose(cls, pose, n_particles: int, capacity: int = 8, pose_cov=None) -> ParticleSet:
@@ -52,10 +71,8 @@ class ParticleSet:
         return cls(
             poses=np.broadcast_to(np.asarray(pose, dtype=float), (m, 3)).copy(),
             log_weights=np.zeros(m),
-            means=np.zeros((m, capacity, 2)),
-            covs=np.broadcast_to(np.eye(2), (m, capacity, 2, 2)).copy(),
-            known=np.zeros((m, capacity), dtype=bool),
             ancestors=np.arange(m),
+            capacity=capacity,
             pose_covs=pose_covs,
         )
 
@@ -65,38 +82,124 @@ class ParticleSet:
 
     @property
     def capacity(self) -> int:
-        return self.means.shape[1]
+        return self._capacity
 
+    # --- landmark state ----------------------------------------------------------------------
+    def _dense(self, arr):
+        m = self.size
+        out = arr[self.page_table].reshape((m, -1) + arr.shape[2:])[:, : self._capacity]
+        out.flags.writeable = False
+        return out
+
+    @property
+    def means(self) -> np.ndarray:
+        return self._dense(self.pool.means)
+
+    @property
+    def covs(self) -> np.ndarray:
+        return self._dense(self.pool.covs)
+
+    @property
+    def known(self) -> np.ndarray:
+        return self._dense(self.pool.known)
+
+    def gather(self, slots):
+        """The state of slots ``slots`` (M, J) of every particle: mu (M, J, 2), S (M, J, 2, 2),
+        known (M, J), copies."""
+        slots = np.asarray(slots)
+        page = self.page_table[np.arange(self.size)[:, None], slots // PAGE]
+        off = slots % PAGE
+        pool = self.pool
+        return pool.means[page, off], pool.covs[page, off], pool.known[page, off]
+
+    def gather_pairs(self, rows, slots):
+        """The means (n, 2) of slot ``slots[i]`` of particle ``rows[i]`` (pairs (n,))."""
+        rows, slots = np.asarray(rows), np.asarray(slots)
+        return self.pool.means[self.page_table[rows, slots // PAGE], slots % PAGE]
+
+    def _writable_pages(self, rows, slots):
+        """Page ids (n,) of (row, slot) pairs after copying the shared ones (copy on write)."""
+        g = slots // PAGE
+        shared = ~self._owned[rows, g]
+        if shared.any():
+            n_pages = self.page_table.shape[1]
+            key = np.unique(rows[shared] * n_pages + g[shared])
+            r, gg = np.divmod(key, n_pages)
+            new = self.pool.alloc(key.size)
+            old = self.page_table[r, gg]
+            pool = self.pool
+            pool.means[new] = pool.means[old]
+            pool.covs[new] = pool.covs[old]
+            pool.known[new] = pool.known[old]
+            self.page_table[r, gg] = new
+            self._owned[r, gg] = True
+        return self.page_table[rows, g]
+
+    def scatter(self, rows, slots, mu, S) -> None:
+        """Write landmarks: slot ``slots[i]`` of particle ``rows[i]`` gets mean ``mu[i]`` (2,)
+        and covariance ``S[i]`` (2, 2) and is known; pairs (n,) distinct."""
+        rows, slots = np.asarray(rows).ravel(), np.asarray(slots).ravel()
+        page = self._writable_pages(rows, slots)
+        off = slots % PAGE
+        self.pool.means[page, off] = np.reshape(mu, (-1, 2))
+        self.pool.covs[page, off] = np.reshape(S, (-1, 2, 2))
+        self.pool.known[page, off] = True
+
+    def forget(self, rows, slots) -> None:
+        """Mark slot ``slots[i]`` of particle ``rows[i]`` unknown (pairs (n,))."""
+        rows, slots = np.asarray(rows).ravel(), np.asarray(slots).ravel()
+        if rows.size:
+            self.pool.known[self._writable_pages(rows, slots), slots % PAGE] = False
+
+    def set_maps(self, means, covs, known, slots=None) -> None:
+        """Overwrite slots ``slots`` (N',) (default ``0..N'-1``) of every particle with
+        ``means`` (M, N', 2), ``covs`` (M, N', 2, 2), ``known`` (M, N') (broadcast; for tests
+        and hand-built scenes)."""
+        m = self.size
+        known = np.asarray(known, dtype=bool)
+        n = np.shape(known)[-1] if np.ndim(known) else np.shape(means)[-2]
+        slots = np.arange(n) if slots is None else np.asarray(slots)
+        known = np.broadcast_to(known, (m, slots.size))
+        rows = np.broadcast_to(np.arange(m)[:, None], known.shape)
+        cols = np.broadcast_to(slots, known.shape)
+        mu = np.broadcast_to(means, (m, slots.size, 2))
+        S = np.broadcast_to(covs, (m, slots.size, 2, 2))
+        self.scatter(rows.ravel(), cols.ravel(), mu.reshape(-1, 2), S.reshape(-1, 2, 2))
+        self.forget(rows[~known], cols[~known])
+
+    # --- particles ---------------------------------------------------------------------------
     def take(self, indices) -> ParticleSet:
-        """A new set of the particles ``indices`` (M',), every array copied, weights reset."""
+        """A new set of the particles ``indices`` (M',), weights reset: its arrays are copies,
+        its maps share this set's pages until either side writes one."""
         idx = np.asarray(indices)
+        self._owned[:] = False  # every page may now have a second user
         return ParticleSet(
             poses=self.poses[idx],
             log_weights=np.zeros(idx.shape[0]),
-            means=self.means[idx],
-            covs=self.covs[idx],
-            known=self.known[idx],
             ancestors=self.ancestors[idx],
+            capacity=self._capacity,
             pose_covs=_take_optional(self.pose_covs, idx),
             hits=_take_optional(self.hits, idx),
             misses=_take_optional(self.misses, idx),
             lineage=_take_optional(self.lineage, idx),
+            pool=self.pool,
+            page_table=self.page_table[idx],
         )
 
     def ensure_capacity(self, n_slots: int) -> None:
-        """Grow the landmark arrays (doubling) so that ``n_slots`` slots fit."""
-        cap = self.capacity
+        """Grow the maps (doubling) so that ``n_slots`` slots fit; new slots are unknown."""
+        cap = self._capacity
         if n_slots <= cap:
             return
         new = max(n_slots, 2 * cap)
         m = self.size
-        means = np.zeros((m, new, 2))
-        means[:, :cap] = self.means
-        covs = np.broadcast_to(np.eye(2), (m, new, 2, 2)).copy()
-        covs[:, :cap] = self.covs
-        known = np.zeros((m, new), dtype=bool)
-        known[:, :cap] = self.known
-        self.means, self.covs, self.known = means, covs, known
+        extra = pages_for(new) - self.page_table.shape[1]
+        if extra:
+            self.page_table = np.concatenate(
+                [self.page_table, np.zeros((m, extra), dtype=self.page_table.dtype)], axis=1)
+            self._owned = np.concatenate([self._owned, np.zeros((m, extra), dtype=bool)],
+                                         axis=1)
+        self._capacity = new
         for name in ("hits", "misses"):
             old = getattr(self, name)
             if old is not None:
@@ -107,9 +210,9 @@ class ParticleSet:
     def ensure_association_arrays(self) -> None:
         """Create the per-slot counters of unknown association (zeros) if absent."""
         if self.hits is None:
-            self.hits = np.zeros(self.known.shape, dtype=np.int64)
+            self.hits = np.zeros((self.size, self._capacity), dtype=np.int64)
         if self.misses is None:
-            self.misses = np.zeros(self.known.shape, dtype=np.int64)
+            self.misses = np.zeros((self.size, self._capacity), dtype=np.int64)
         if self.lineage is None:
             self.lineage = np.arange(self.size)
 

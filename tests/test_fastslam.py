@@ -188,9 +188,8 @@ def _filled_set(m=5, n=4, rng=None):
     rng = rng or np.random.default_rng(4)
     p = ParticleSet.at_pose([1.0, 2.0, 0.3], m, capacity=n, pose_cov=np.eye(3) * 0.01)
     p.poses += rng.normal(size=p.poses.shape)
-    p.means[:] = rng.normal(size=p.means.shape)
-    p.covs[:] = np.eye(2) * rng.uniform(0.1, 1, (m, n))[..., None, None]
-    p.known[:, :3] = True
+    p.set_maps(rng.normal(size=(m, n, 2)), np.eye(2) * rng.uniform(0.1, 1, (m, n))[..., None, None],
+               np.arange(n) < 3)
     p.log_weights = rng.normal(size=m)
     return p
 
@@ -205,16 +204,25 @@ def test_take_copies_every_array():
     np.testing.assert_array_equal(q.ancestors, [3, 3, 0, 1, 3])
     np.testing.assert_array_equal(q.log_weights, 0.0)
     np.testing.assert_array_equal(q.means[0], p.means[3])
-    before = p.means.copy()
-    q.means[0, 1] = 1e9
-    q.covs[0, 1] = 7.0
-    q.known[0, 3] = True
+    np.testing.assert_array_equal(q.page_table[0], p.page_table[3])  # maps shared until written
+    before = p.means.copy(), p.covs.copy(), p.known.copy()
+    with pytest.raises(ValueError, match="read-only"):
+        q.means[0, 1] = 1e9  # the dense maps are copies: writing them would be lost
+    q.scatter([0], [1], [[1e9, 1e9]], [np.eye(2) * 7.0])
+    q.scatter([0], [3], [[1.0, 1.0]], [np.eye(2)])
+    q.forget([1], [0])
+    assert q.means[0, 1, 0] == 1e9 and q.known[0, 3] and not q.known[1, 0]
     q.poses[0] = -1.0
     q.pose_covs[0] = 5.0
     assert q.means[1, 1, 0] != 1e9 and q.means[4, 1, 0] != 1e9  # siblings untouched
     assert not q.known[1, 3] and q.covs[1, 1, 0, 0] != 7.0 and q.poses[1, 0] != -1.0
     assert q.pose_covs[1, 0, 0] != 5.0
-    np.testing.assert_array_equal(p.means, before)
+    for a, b in zip((p.means, p.covs, p.known), before, strict=True):
+        np.testing.assert_array_equal(a, b)
+    assert q.known[4, 0] and q.known[0, 0]  # siblings of the forgotten one keep it
+    # and the parent writes without touching the children
+    p.scatter([3], [2], [[-5.0, -5.0]], [np.eye(2) * 2.0])
+    assert q.means[0, 2, 0] == before[0][3, 2, 0] and p.means[3, 2, 0] == -5.0
 
 
 def test_ensure_capacity_keeps_data():
@@ -275,9 +283,10 @@ def test_resampled_particles_share_no_map_buffers(proposal):
     vals, counts = np.unique(p.ancestors, return_counts=True)
     i, j = np.flatnonzero(p.ancestors == vals[np.argmax(counts)])[:2]
     before = p.means[j].copy(), p.covs[j].copy(), p.known[j].copy()
-    p.means[i] += 100.0
-    p.covs[i] *= 3.0
-    p.known[i] = False
+    n = p.capacity
+    p.scatter(np.full(n, i), np.arange(n), p.means[i] + 100.0, p.covs[i] * 3.0)
+    p.forget(np.full(n, i), np.arange(n))
+    assert not p.known[i].any() and np.all(p.means[i] == before[0] + 100.0)
     np.testing.assert_array_equal(p.means[j], before[0])
     np.testing.assert_array_equal(p.covs[j], before[1])
     np.testing.assert_array_equal(p.known[j], before[2])
@@ -346,9 +355,7 @@ def test_one_epoch_matches_the_exact_posterior(proposal):
                  track_prior=True)
     f.slots_for_ids([0, 1, 2])
     p = f.particles
-    p.means[:, :3] = lms
-    p.covs[:, :3] = lcov
-    p.known[:, :3] = True
+    p.set_maps(lms, lcov, [True, True, True])
     if proposal == "fastslam2":
         p.pose_covs[:] = P  # the Gaussian the FS2 predictor would carry
     else:

@@ -42,9 +42,8 @@ def _hand_epoch(m=3):
     p = filt.particles
     rng = np.random.default_rng(8)
     p.poses = np.array([[3.0, 0.2, 0.1]]) + rng.normal(0, 0.05, (m, 3))
-    p.means[:, 0] = [[10.0, 5.0]] + rng.normal(0, 0.2, (m, 2))
-    p.covs[:, 0] = np.diag([0.04, 0.09])
-    p.known[:, 0] = True
+    p.set_maps(([[10.0, 5.0]] + rng.normal(0, 0.2, (m, 2)))[:, None], np.diag([0.04, 0.09]),
+               [True], slots=[0])
     p.log_weights = np.log([0.5, 0.3, 0.2][:m])
     A = rng.normal(size=(m, 3, 3)) * [0.05, 0.05, 0.01]
     prior_cov = A @ np.swapaxes(A, -1, -2) + np.diag([1e-3, 1e-3, 1e-4])

@@ -75,16 +75,11 @@ def commit(particles, epoch: Epoch, observation_cov, mask=None, extra_log_weight
     rows = np.arange(p.size)[sel][:, None]
     slots = epoch.slots[sel]
     if epoch.used is None:
-        p.means[rows, slots] = mu
-        p.covs[rows, slots] = S
-        p.known[rows, slots] = True
+        p.scatter(np.broadcast_to(rows, slots.shape), slots, mu, S)
     else:
         # ignored observations share arbitrary slots: write only the used ones
         r, c = np.nonzero(epoch.used[sel])
-        target = (rows[r, 0], slots[r, c])
-        p.means[target] = mu[r, c]
-        p.covs[target] = S[r, c]
-        p.known[target] = True
+        p.scatter(rows[r, 0], slots[r, c], mu[r, c], S[r, c])
     if not reweight:
         return
     p.log_weights[sel] = p.log_weights[sel] + loglik

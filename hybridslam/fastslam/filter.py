@@ -172,13 +172,12 @@ class FastSLAM:
         :func:`~hybridslam.fastslam.epoch.commit`).
         """
         p = self.particles
-        rows = np.arange(p.size)[:, None]
-        known = p.known[rows, slots]
+        mu, S, known = p.gather(slots)
         epoch = Epoch(
             z=z,
             slots=np.array(slots),
-            mu=p.means[rows, slots],
-            S=p.covs[rows, slots],
+            mu=mu,
+            S=S,
             known=known if used is None else known & used,
             prior_mean=self.prior_mean,
             prior_cov=p.pose_covs if p.pose_covs is not None else np.zeros((p.size, 3, 3)),
