@@ -67,3 +67,26 @@ def map_estimate(means, covs, known, weights, mode="weighted"):
         "mn,mni,mnj->nij", wk, dev, dev
     )
     return slots, mu, cov
+
+
+def particle_map_estimate(particles, weights, mode="weighted", known=None, chunk: int = 1024):
+    """:func:`map_estimate` of a :class:`~hybridslam.particles.ParticleSet`, ``chunk`` slots
+    at a time (each slot's estimate is independent of the others', so the result is the same
+    as over the whole map) without ever forming the dense ``(M, N, 2, 2)`` maps.
+
+    ``known`` : (M, N) bool, the slots to report (default: the particles' known slots).
+    """
+    m, n = particles.size, particles.capacity
+    out_slots, out_mean, out_cov = [], [], []
+    for lo in range(0, n, chunk):
+        cols = np.arange(lo, min(lo + chunk, n))
+        mu, S, kn = particles.gather(np.broadcast_to(cols, (m, cols.size)))
+        if known is not None:
+            kn = known[:, lo : lo + cols.size]
+        s, mean, cov = map_estimate(mu, S, kn, weights, mode)
+        out_slots.append(s + lo)
+        out_mean.append(mean)
+        out_cov.append(cov)
+    if not out_slots:
+        return np.zeros(0, dtype=np.int64), np.zeros((0, 2)), np.zeros((0, 2, 2))
+    return np.concatenate(out_slots), np.concatenate(out_mean), np.concatenate(out_cov)

@@ -46,8 +46,9 @@ class PagePool:
         """``n`` unused page ids (their content is arbitrary: the caller copies into them)."""
         if self._free.size < n:
             self._reclaim()
-        if self._free.size < n or self._free.size < self.size // 4:
-            self._grow(max(2 * self.size, self.size + n))
+            # keep a quarter free after a reclaim, so that reclaims stay rare (amortised)
+            if self._free.size < max(n, self.size // 4):
+                self._grow(max(2 * self.size, self.size + n))
         out = self._free[-n:][::-1].copy() if n else np.zeros(0, dtype=np.int64)
         self._free = self._free[: self._free.size - n]
         return out

@@ -19,7 +19,7 @@ from .collect import Block, EpochEvent, ScanEnd, check_names, default_collectors
 from .config import FilterConfig
 from .episode import Episode
 from .errors import ConfigError
-from .estimates import map_estimate
+from .estimates import particle_map_estimate
 from .fastslam import FastSLAM
 from .noise import resolve_estimator_noise
 from .result import RunResult
@@ -133,13 +133,11 @@ class OnlineRun:
         t0 = time.perf_counter()
         w = f.particles.weights()
         unknown = self.config.association == "unknown"
-        known = f.particles.known
+        known = None
         if unknown and f.associator is not None:
             known = f.associator.reported(f.particles)  # tentative landmarks are not reported
-        slots, lm_mean, lm_cov = map_estimate(
-            f.particles.means, f.particles.covs, known, w,
-            "best" if unknown else self.config.map_estimate,
-        )
+        slots, lm_mean, lm_cov = particle_map_estimate(
+            f.particles, w, "best" if unknown else self.config.map_estimate, known)
         ids = slots if unknown else f.slot_ids[slots]
         self.filter_wall_s += time.perf_counter() - t0
         extras = {}
