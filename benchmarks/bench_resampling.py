@@ -11,7 +11,7 @@ is ``RunResult.filter_wall_s`` over all control steps. ``--lib DIR`` puts anothe
 
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_resampling.py
         [--landmarks 1000 3000 10000] [--particles 1000] [--webmap 10000] [--lib DIR]
-        [--figure docs/figures/resampling_growth.png]
+        [--before DIR] [--figure docs/figures/resampling_growth.png]
 """
 
 from __future__ import annotations
@@ -122,6 +122,9 @@ def main(argv=None) -> int:
                     help="particle counts on the webmap")
     ap.add_argument("--lib", default=None, help="a directory holding another 'hybridslam'")
     ap.add_argument("--before", default=None, help="also run every cell with this --lib")
+    ap.add_argument("--before-max-n", type=int, default=3000,
+                    help="largest N run with --before (its dense maps copy N slots per "
+                    "particle on every resample: N = 10 000 takes long and ~2.5 GB)")
     ap.add_argument("--figure", default=None)
     ap.add_argument("--one", type=int, nargs=2, help=argparse.SUPPRESS)
     ap.add_argument("--webmap-one", action="store_true", help=argparse.SUPPRESS)
@@ -137,7 +140,9 @@ def main(argv=None) -> int:
     cells += [(35, m, True) for m in args.webmap]
     rows = []
     for n, m, web in cells:
-        versions = [("after", args.lib)] + ([("before", args.before)] if args.before else [])
+        versions = [("after", args.lib)]
+        if args.before and (web or n <= args.before_max_n):
+            versions.append(("before", args.before))
         for label, lib in versions:
             try:
                 r = run_cell(n, m, web, lib)
