@@ -153,7 +153,8 @@ def compatibility(poses, z, means, covs, known, observation_cov, pose_covs=None)
     return np.where(ok, d2, np.inf), np.where(ok, ll, -np.inf)
 
 
-def range_candidates(poses, z, means, covs, known, observation_cov, d2_max, pose_covs=None):
+def range_candidates(poses, z, means, covs, known, observation_cov, d2_max, pose_covs=None,
+                     max_trace=None):
     """The landmarks that can pass a gate ``d2 <= d2_max``: a spatial pre-gate, O(M N).
 
     For a symmetric positive definite ``S_z`` and any unit vector ``e``,
@@ -173,6 +174,8 @@ def range_candidates(poses, z, means, covs, known, observation_cov, d2_max, pose
     ----------
     poses : (M, 3); z : (J, 2); means, covs, known : (M, N, 2), (M, N, 2, 2), (M, N)
     observation_cov : (2, 2); d2_max : float; pose_covs : (M, 3, 3) or None
+    max_trace : (M,) or None, ``max_n tr S_n`` over each particle's known landmarks where the
+        caller has it (then ``covs`` is not read; :meth:`ParticleSet.max_trace`)
 
     Returns
     -------
@@ -186,8 +189,10 @@ def range_candidates(poses, z, means, covs, known, observation_cov, d2_max, pose
     dy = means[..., 1] - poses[:, None, 1]
     q = dx * dx + dy * dy
     # g per particle (its largest landmark spread): looser than per landmark, fewer passes
-    spread = np.max(np.where(known, covs[..., 0, 0] + covs[..., 1, 1], 0.0), axis=1,
-                    initial=0.0) + observation_cov[0, 0]
+    if max_trace is None:
+        max_trace = np.max(np.where(known, covs[..., 0, 0] + covs[..., 1, 1], 0.0), axis=1,
+                           initial=0.0)
+    spread = max_trace + observation_cov[0, 0]
     if pose_covs is not None:
         spread = spread + pose_covs[:, 0, 0] + pose_covs[:, 1, 1]
     # a relative and an absolute slack keep the test conservative under rounding
@@ -327,8 +332,9 @@ class UnknownAssociation:
         # pre-gate: only landmarks in reach enter the (M, J, K) compatibility arrays; slots
         # are in increasing order, so the greedy's ties resolve as over all N slots
         known = p.known.copy()  # kept current through the pruning below
-        cand, valid = range_candidates(p.poses, z, p.means, p.covs, known, observation_cov,
-                                       max(o.gate_d2, o.new_landmark_d2), pose_covs)
+        cand, valid = range_candidates(p.poses, z, p.means, None, known, observation_cov,
+                                       max(o.gate_d2, o.new_landmark_d2), pose_covs,
+                                       max_trace=p.max_trace())
         mu_c, S_c, _ = p.gather(cand)
         d2, ll = compatibility(p.poses, z, mu_c, S_c, valid, observation_cov, pose_covs)
         local = greedy_assign(ll, d2 <= o.gate_d2)

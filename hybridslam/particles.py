@@ -117,6 +117,13 @@ class ParticleSet:
         rows, slots = np.asarray(rows), np.asarray(slots)
         return self.pool.means[self.page_table[rows, slots // PAGE], slots % PAGE]
 
+    def max_trace(self) -> np.ndarray:
+        """(M,) the largest ``tr S`` over each particle's known landmarks (0 if none), from the
+        pages: O(pool + M x pages), without the dense covariances."""
+        pool = self.pool
+        tr = np.where(pool.known, pool.covs[..., 0, 0] + pool.covs[..., 1, 1], 0.0)
+        return np.max(tr.max(axis=1)[self.page_table], axis=1, initial=0.0)
+
     def _writable_pages(self, rows, slots):
         """Page ids (n,) of (row, slot) pairs after copying the shared ones (copy on write)."""
         g = slots // PAGE

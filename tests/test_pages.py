@@ -74,3 +74,12 @@ def test_pool_alloc_hands_out_distinct_unused_pages():
     assert sorted(a.tolist()) == [1, 2, 3] and 0 not in a
     b = pool.alloc(5)  # nobody registered: everything but the blank page is reclaimable
     assert len(set(b.tolist())) == 5 and 0 not in b
+
+
+def test_max_trace_from_pages_equals_the_dense_maps():
+    p, _ = _set()
+    q = p.take([1, 1, 4, 0, 3, 3])
+    q.forget([0, 2], [0, 5])
+    want = np.max(np.where(q.known, q.covs[..., 0, 0] + q.covs[..., 1, 1], 0.0), axis=1)
+    np.testing.assert_array_equal(q.max_trace(), want)
+    assert ParticleSet.at_pose([0, 0, 0], 3).max_trace().tolist() == [0.0, 0.0, 0.0]
