@@ -2,8 +2,9 @@
 
 Wall times on a shared machine swing by 2x; the instructions a run executes do not. For each
 variant this runs ``valgrind --tool=callgrind`` on a child process that builds the webmap
-episode (``--steps`` control steps of ``bench_filters.episodes()[35]``) and runs the filter,
-and on one that only builds the episode; the difference is the filter's instruction count.
+episode (the first ``--steps`` control steps of ``bench_variants.webmap_episode()``) and runs
+the filter, and on one that only builds the episode; the difference is the filter's
+instruction count.
 ``--lib DIR`` puts another checkout's ``hybridslam`` first on the path (a "before");
 ``reference`` is ``reference_fastslam.py``::
 
@@ -29,12 +30,12 @@ def child(variant: str, m: int, steps: int, run: bool) -> None:
     import yaml
 
     sys.path.insert(0, str(HERE))
-    from bench_filters import episodes
+    from bench_variants import webmap_episode
     from reference_fastslam import reference_fastslam1
 
     from hybridslam.variants import run_variant
 
-    ep = episodes(quick=True)[35].window(0, steps)
+    ep = webmap_episode().window(0, steps)
     if not run:  # the baseline: the same imports and episode
         return
     if variant == "reference":
