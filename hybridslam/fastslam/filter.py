@@ -172,13 +172,12 @@ class FastSLAM:
         :func:`~hybridslam.fastslam.epoch.commit`).
         """
         p = self.particles
-        rows = np.arange(p.size)[:, None]
-        known = p.known[rows, slots]
+        mu, S, known = p.gather(slots)
         epoch = Epoch(
             z=z,
             slots=np.array(slots),
-            mu=p.means[rows, slots],
-            S=p.covs[rows, slots],
+            mu=mu,
+            S=S,
             known=known if used is None else known & used,
             prior_mean=self.prior_mean,
             prior_cov=p.pose_covs if p.pose_covs is not None else np.zeros((p.size, 3, 3)),
@@ -194,7 +193,7 @@ class FastSLAM:
         for stage in self.stages["weights"]:
             stage(ctx)
         neff = effective_sample_size(ctx.particles.log_weights)
-        idx = self.resampling(ctx.particles.log_weights, self.rng)
+        idx = self.resampling(ctx.particles.log_weights, self.rng, neff)
         if idx is not None:
             ctx.resample(idx)
             self.prior_mean = self.prior_mean[idx]
@@ -206,7 +205,7 @@ class FastSLAM:
         return EpochReport(
             neff=float(neff),
             resampled=idx is not None,
-            ancestors=int(np.unique(self.particles.ancestors).size),
+            ancestors=int(np.count_nonzero(np.bincount(self.particles.ancestors))),
             record=ctx.record,
         )
 
