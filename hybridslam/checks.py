@@ -130,3 +130,29 @@ def from_mapping(cls, mapping: Mapping | None, source: str = ""):
         if source:
             raise ConfigError(f"{source}: {err}") from err
         raise
+
+
+def check_finite_array(where: str, name: str, value, shape_tail: tuple = ()) -> np.ndarray:
+    """``value`` as a float array whose trailing shape is ``shape_tail`` (rows first), every
+    entry finite; else :class:`~hybridslam.errors.InputError` naming ``where``, the argument
+    and the first bad row (``FastSLAM.predict: odometry row 3 is [nan, 0.1]``)."""
+    from hybridslam.errors import InputError
+
+    try:
+        arr = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise InputError(f"{where}: {name} must be numbers, got {value!r}") from err
+    if shape_tail:
+        if arr.size % int(np.prod(shape_tail)) and arr.size:
+            tail = ", ".join(map(str, shape_tail))
+            raise InputError(f"{where}: {name} must have shape (N, {tail}), got {arr.shape}")
+        arr = arr.reshape((-1,) + tuple(shape_tail))
+    else:
+        arr = arr.reshape(-1)
+    bad = ~np.isfinite(arr)
+    if bad.any():
+        rows = bad.reshape(arr.shape[0], -1).any(axis=1)
+        k = int(np.argmax(rows))
+        raise InputError(f"{where}: {name} holds {int(rows.sum())} non-finite row(s), the first "
+                         f"row {k} is {arr[k].tolist()}")
+    return arr

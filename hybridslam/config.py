@@ -24,7 +24,31 @@ ASSOCIATIONS = ("known", "unknown")
 # keys a variant file may carry for other layers (the app's bookkeeping, a baseline's own kind)
 IGNORED_KEYS = {"kind", "description"}
 
-__all__ = ["ASSOCIATIONS", "FilterConfig", "MAP_ESTIMATES", "as_cov2"]
+__all__ = ["ASSOCIATIONS", "FilterConfig", "INITIAL_POSE_STD", "MAP_ESTIMATES", "as_cov2",
+           "check_initial_pose_std"]
+
+#: [m, m, rad] the default standard deviations of every estimator's initial pose belief: small
+#: against any map (1 cm, 0.01 rad), large enough that the first pose covariances have full
+#: rank, so that the NEES of the first steps measures the estimate, not a zero covariance
+INITIAL_POSE_STD = (0.0, 0.0, 0.0)
+
+
+def check_initial_pose_std(owner: str, value) -> tuple:
+    """Three finite standard deviations ``[x, y, theta]`` >= 0 [m, m, rad] (at most the
+    episode's position and angle bounds), as a tuple of floats."""
+    from .episode import MAX_ANGLE, MAX_COORD
+
+    key = f"{owner}.initial_pose_std" if owner else "initial_pose_std"
+    try:
+        std = np.asarray(value, dtype=float)
+    except (TypeError, ValueError) as err:
+        raise ConfigError(f"{key} must be three standard deviations [m, m, rad], got "
+                          f"{value!r}") from err
+    if (std.shape != (3,) or not np.all(np.isfinite(std)) or np.any(std < 0)
+            or np.any(std[:2] > MAX_COORD) or std[2] > MAX_ANGLE):
+        raise ConfigError(f"{key} must be three finite standard deviations >= 0 [m, m, rad] "
+                          f"(at most {MAX_COORD:g} m, {MAX_ANGLE:g} rad), got {value!r}")
+    return tuple(float(x) for x in std)
 
 
 @dataclass
@@ -51,6 +75,9 @@ class FilterConfig:
         or as stage objects; see :mod:`hybridslam.soft`
     record_weights : record every epoch's log weights before and after each stage
         (the ``stage_weights`` collector; :func:`hybridslam.soft.weights_record_arrays`)
+    initial_pose_std : (3,) [m, m, rad] standard deviations of the initial belief
+        ``N(initial_pose, diag(std)^2)`` (:data:`INITIAL_POSE_STD`; zeros: the pose is known
+        exactly, which leaves the first covariances rank-deficient and their NEES huge)
     """
 
     name: str = "fastslam1"
@@ -68,6 +95,7 @@ class FilterConfig:
     association_options: dict = field(default_factory=dict)
     stages: list = field(default_factory=list)
     record_weights: bool = False
+    initial_pose_std: tuple = INITIAL_POSE_STD
 
     def __post_init__(self):
         check_choice("", "proposal", self.proposal, tuple(PROPOSALS))
@@ -83,6 +111,7 @@ class FilterConfig:
         for name in ("odometry_cov", "observation_cov"):
             if getattr(self, name) is not None:
                 setattr(self, name, as_cov2(name, getattr(self, name)))
+        self.initial_pose_std = check_initial_pose_std("", self.initial_pose_std)
         self.stages = self._built_stages(self.stages, "stages")
 
     @staticmethod

@@ -419,7 +419,10 @@ def load_episode(path: str | os.PathLike, *, invalid_readings: str = "error") ->
     known = set(_REQUIRED) | set(_OPTIONAL)
     kw = {name: value for name, value in contents.items() if name in known}
     kw, scale, report = clean_readings(kw, invalid_readings, where=f"episode file '{path}'")
-    if invalid_readings != "error":
+    cleaned = report.observations_dropped or report.odometry_bridged
+    # an episode written after an earlier drop is clean: it keeps the counts and factors of
+    # that first cleaning (the factors still belong to its bridged steps)
+    if invalid_readings != "error" and (cleaned or "invalid_readings" not in meta):
         meta = {**meta, "invalid_readings": report.as_dict(),
                 "odometry_cov_scale": [[int(k), float(scale[k])]
                                        for k in np.flatnonzero(scale != 1.0)]}

@@ -18,3 +18,8 @@ class ConfigError(HybridSlamError, ValueError):
 
 class DatasetError(HybridSlamError, ValueError):
     """A recorded dataset file is missing or malformed (names file and line)."""
+
+
+class InputError(HybridSlamError, ValueError):
+    """An array passed to a filter's method (odometry, observations) is not finite or has the
+    wrong shape; the message names the argument and the first bad row."""

@@ -57,7 +57,8 @@ def evaluate(result, episode: Episode) -> dict:
             np.hypot(*(result.pose_mean[-1, :2] - truth[-1, :2]))
         )
         nees = pose_nees(result.pose_mean, result.pose_cov, truth)
-        # an estimator without covariances (NaN) leaves NEES undefined (None)
+        # an estimator without covariances (NaN), or with degenerate (zero) ones, as a
+        # one-particle filter, leaves NEES undefined on those steps; on every step: None
         if np.any(np.isfinite(nees)):
             out["nees_pose_mean"] = float(np.nanmean(nees))
             out["nees_pose_median"] = float(np.nanmedian(nees))

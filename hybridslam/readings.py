@@ -186,3 +186,33 @@ def clean_readings(arrays: Mapping[str, np.ndarray], policy: str = "error", *,
         odometry_cov_scale_max=float(scale.max()) if scale.size else 1.0,
     )
     return out, scale, report
+
+
+def episode_cov_scale(episode) -> np.ndarray | None:
+    """The (K,) per-step odometry variance factor an episode's ``meta["odometry_cov_scale"]``
+    holds (``[[step, factor], ...]``, written by :func:`hybridslam.episode.load_episode` with
+    ``invalid_readings="drop"``), or None when no step was bridged (then every estimator runs
+    exactly as without the factor).
+
+    Raises
+    ------
+    EpisodeError
+        the entry is not a list of ``[step, factor]`` with a step in range and a factor >= 1.
+    """
+    entries = episode.meta.get("odometry_cov_scale") if isinstance(episode.meta, dict) else None
+    if not entries:
+        return None
+    try:
+        table = np.asarray(entries, dtype=float).reshape(-1, 2)
+    except (TypeError, ValueError) as err:
+        raise EpisodeError("meta 'odometry_cov_scale' must be a list of [step, factor], got "
+                           f"{entries!r:.80}") from err
+    steps, factors = table[:, 0], table[:, 1]
+    k = episode.n_steps
+    if (not np.all(np.isfinite(table)) or np.any(steps != np.round(steps)) or np.any(steps < 0)
+            or np.any(steps >= k) or np.any(factors < 1.0)):
+        raise EpisodeError(f"meta 'odometry_cov_scale' must hold [step, factor] with 0 <= step "
+                           f"< {k} and factor >= 1, got {entries!r:.80}")
+    scale = np.ones(k)
+    scale[steps.astype(np.int64)] = factors
+    return scale

@@ -15,13 +15,15 @@ import time
 
 import numpy as np
 
+from .checks import check_finite_array
 from .collect import Block, EpochEvent, ScanEnd, check_names, default_collectors
 from .config import FilterConfig
 from .episode import Episode
-from .errors import ConfigError
+from .errors import ConfigError, InputError
 from .estimates import map_estimate
 from .fastslam import FastSLAM
 from .noise import resolve_estimator_noise
+from .readings import episode_cov_scale
 from .result import RunResult
 
 __all__ = ["OnlineRun", "RunResult", "run_filter", "split_epochs"]
@@ -93,11 +95,12 @@ class OnlineRun:
             getattr(c, hook)(arg)
         return time.perf_counter() - t0
 
-    def advance(self, odometry, dt):
-        """Predict through ``B`` steps (B, 2), (B,) without observations."""
+    def advance(self, odometry, dt, cov_scale=None):
+        """Predict through ``B`` steps (B, 2), (B,) without observations; ``cov_scale`` (B,) or
+        None: a factor on each step's odometry covariance (:meth:`FastSLAM.predict`)."""
         t0 = time.perf_counter()
         f = self.filter
-        path = f.predict(odometry, dt)
+        path = f.predict(odometry, dt, cov_scale)
         block = Block(path, f.particles.weights(), f.path_pose_covs)
         extra_s = self._notify("on_block", block)
         self.filter_wall_s += time.perf_counter() - t0 - extra_s
@@ -129,10 +132,24 @@ class OnlineRun:
         extra_s += self._notify("on_scan", scan)
         self.filter_wall_s += time.perf_counter() - t0 - extra_s
 
-    def step(self, odometry_row, dt, z=None, ids=None, step_index=None):
-        self.advance(np.asarray(odometry_row, float)[None], np.asarray([dt], float))
+    def step(self, odometry_row, dt, z=None, ids=None, step_index=None, cov_scale=None):
+        """One control step: ``odometry_row`` (2,) [m/s, rad/s] over ``dt`` [s], then the
+        observations ``z`` (J, 2) with ``ids`` (J,) taken after it (step ``step_index``).
+        Non-finite input is an :class:`~hybridslam.errors.InputError` naming it."""
+        odo = check_finite_array("OnlineRun.step", "odometry_row", odometry_row, (2,))
+        if odo.shape[0] != 1:
+            raise InputError(f"OnlineRun.step: odometry_row must be one [v, omega], got "
+                             f"{odo.shape[0]} rows")
+        step_dt = check_finite_array("OnlineRun.step", "dt", dt)
         if z is not None and len(z):
-            self.observe(step_index, np.asarray(z, float), np.asarray(ids))
+            z = check_finite_array("OnlineRun.step", "z", z, (2,))
+            ids = np.asarray(ids).reshape(-1)
+            if ids.shape[0] != z.shape[0]:
+                raise InputError(f"OnlineRun.step: {z.shape[0]} observations but "
+                                 f"{ids.shape[0]} ids")
+        self.advance(odo, step_dt, None if cov_scale is None else np.asarray([cov_scale], float))
+        if z is not None and len(z):
+            self.observe(step_index, z, ids)
 
     def _map(self, w):
         f = self.filter
@@ -211,6 +228,8 @@ def run_filter(episode: Episode, config: FilterConfig, seed: int = 0,
     ``progress`` is an optional ``callable(steps_done, total_steps)``, called after every
     observation epoch and at the end (for a progress bar; its time counts as the runner's).
     ``collect``: collectors besides the default set (:mod:`hybridslam.collect`).
+    The odometry covariance of bridged steps is scaled by the episode's
+    ``meta["odometry_cov_scale"]`` (:func:`hybridslam.readings.episode_cov_scale`).
     """
     t_start = time.perf_counter()
     odo_cov, obs_cov = resolve_estimator_noise(config, episode.odometry_cov,
@@ -223,18 +242,25 @@ def run_filter(episode: Episode, config: FilterConfig, seed: int = 0,
         )
     z = np.stack([episode.obs_range, episode.obs_bearing], axis=1)
     ids = episode.obs_id
+    scale = episode_cov_scale(episode)
+
+    def part(lo, hi=None):
+        return None if scale is None else scale[lo:hi]
+
     next_step = 0
     steps = np.unique(episode.obs_step)
     bounds = np.searchsorted(episode.obs_step, steps, side="left")
     ends = np.append(bounds[1:], len(ids))[: len(steps)]
     for k, lo, hi in zip(steps.tolist(), bounds.tolist(), ends.tolist(), strict=True):
-        run.advance(episode.odometry[next_step : k + 1], episode.control_dt[next_step : k + 1])
+        run.advance(episode.odometry[next_step : k + 1], episode.control_dt[next_step : k + 1],
+                    part(next_step, k + 1))
         next_step = k + 1
         run.observe(k, z[lo:hi], ids[lo:hi])
         if progress is not None:
             progress(next_step, episode.n_steps)
     if next_step < episode.n_steps:
-        run.advance(episode.odometry[next_step:], episode.control_dt[next_step:])
+        run.advance(episode.odometry[next_step:], episode.control_dt[next_step:],
+                    part(next_step))
     if progress is not None:
         progress(episode.n_steps, episode.n_steps)
     return run.finish(total_wall_s=time.perf_counter() - t_start, obs_true_id=episode.obs_true_id)

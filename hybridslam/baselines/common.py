@@ -9,7 +9,7 @@ from collections.abc import Mapping
 import numpy as np
 
 from ..checks import check_choice, check_keys
-from ..config import ASSOCIATIONS
+from ..config import ASSOCIATIONS, INITIAL_POSE_STD, check_initial_pose_std
 from ..errors import ConfigError
 from ..metrics import (
     apply_rigid_2d,
@@ -24,7 +24,7 @@ from ..result import RunResult
 # keys every baseline reads; a baseline may add its own
 COMMON_KEYS = {
     "kind", "name", "description", "odometry_cov", "observation_cov", "odometry_cov_scale",
-    "observation_cov_scale",
+    "observation_cov_scale", "initial_pose_std",
 }
 ASSOCIATION_KEYS = {"association", "association_options"}
 
@@ -41,6 +41,14 @@ def assumed_noise(spec: Mapping, episode, where: str) -> tuple[np.ndarray, np.nd
     (:func:`hybridslam.noise.resolve_estimator_noise`, as for a particle filter)."""
     return tuple(resolve_estimator_noise(spec, episode.odometry_cov, episode.observation_cov,
                                          where))
+
+
+def initial_pose_cov(spec: Mapping, where: str = "variant") -> np.ndarray:
+    """(3, 3) ``diag(initial_pose_std)^2``, the covariance of the initial pose
+    (:data:`hybridslam.config.INITIAL_POSE_STD` unless the variant sets the key)."""
+    std = spec.get("initial_pose_std")
+    std = check_initial_pose_std(where, INITIAL_POSE_STD if std is None else std)
+    return np.diag(np.square(std))
 
 
 def associating_setup(spec: Mapping, episode, where: str = "variant"):

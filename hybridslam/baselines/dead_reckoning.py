@@ -3,10 +3,12 @@
 The pose follows the filters' motion model without noise (:mod:`hybridslam.models.motion`);
 its covariance follows the same model linearised along that path::
 
-    P_k = G_k P_k-1 G_k^T + V_k odometry_cov V_k^T,      P_-1 = 0 (the initial pose is known)
+    P_k = G_k P_k-1 G_k^T + c_k V_k odometry_cov V_k^T,     P_-1 = diag(initial_pose_std)^2
 
-so that NEES is defined. Each ``G_k = I + u_k e3^T`` (only the heading column differs from
-the identity, and ``u_k`` has no heading component), hence products of them are
+so that NEES is defined (``c_k`` the variance factor of a bridged step, 1 elsewhere:
+:func:`hybridslam.readings.episode_cov_scale`; ``initial_pose_std`` a variant key, default
+:data:`hybridslam.config.INITIAL_POSE_STD`). Each ``G_k = I + u_k e3^T`` (only the heading
+column differs from the identity, and ``u_k`` has no heading component), hence products of them are
 ``I + (sum u) e3^T`` and the recursion has a closed form in cumulative sums
 (:func:`motion_covariance_path`), exact and free of a Python loop over steps.
 
@@ -30,14 +32,16 @@ from ..association import (
 from ..gaussian import sandwich
 from ..models.motion import motion_jacobians, propagate_block
 from ..models.observation import inverse_observation, inverse_observation_jacobian
+from ..readings import episode_cov_scale
 from .common import (
     associating_setup,
     baseline_result,
+    initial_pose_cov,
     scan_bounds,
 )
 
 
-def motion_covariance_path(before, odometry, dt, odometry_cov, initial_cov=None):
+def motion_covariance_path(before, odometry, dt, odometry_cov, initial_cov=None, cov_scale=None):
     """Covariances of the linearised motion model along a path, in closed form.
 
     Parameters
@@ -46,6 +50,7 @@ def motion_covariance_path(before, odometry, dt, odometry_cov, initial_cov=None)
     odometry : (K, 2) [m/s, rad/s]; dt : (K,) [s]
     odometry_cov : (2, 2) [(m/s)^2, (rad/s)^2]
     initial_cov : (3, 3) or None (zero), the covariance before step 0
+    cov_scale : (K,) or None, a factor on step k's ``odometry_cov``
 
     Returns
     -------
@@ -53,6 +58,8 @@ def motion_covariance_path(before, odometry, dt, odometry_cov, initial_cov=None)
     """
     G, V = motion_jacobians(before, odometry[:, 0], odometry[:, 1], dt)
     A = sandwich(V, np.asarray(odometry_cov, dtype=float))  # (K, 3, 3) noise entering at k
+    if cov_scale is not None:
+        A = A * np.asarray(cov_scale, dtype=float)[:, None, None]
     u = G[:, :, 2].copy()
     u[:, 2] = 0.0
     U = np.cumsum(u, axis=0)
@@ -79,13 +86,14 @@ def motion_covariance_path(before, odometry, dt, odometry_cov, initial_cov=None)
     return 0.5 * (P + np.swapaxes(P, 1, 2)), U
 
 
-def dead_reckoning(initial_pose, odometry, dt, odometry_cov, initial_cov=None):
+def dead_reckoning(initial_pose, odometry, dt, odometry_cov, initial_cov=None, cov_scale=None):
     """Integrated odometry and its covariance.
 
     Parameters
     ----------
     initial_pose : (3,) [m, m, rad]; odometry : (K, 2) [m/s, rad/s]; dt : (K,) [s]
     odometry_cov : (2, 2); initial_cov : (3, 3) or None (zero)
+    cov_scale : (K,) or None, a factor on step k's ``odometry_cov``
 
     Returns
     -------
@@ -96,7 +104,7 @@ def dead_reckoning(initial_pose, odometry, dt, odometry_cov, initial_cov=None):
     dt = np.asarray(dt, dtype=float).reshape(-1)
     path = propagate_block(x0[None], odometry, dt)[:, 0]
     before = np.vstack([x0[None], path[:-1]])
-    covs, _ = motion_covariance_path(before, odometry, dt, odometry_cov, initial_cov)
+    covs, _ = motion_covariance_path(before, odometry, dt, odometry_cov, initial_cov, cov_scale)
     return path, covs
 
 
@@ -116,7 +124,7 @@ def run_dead_reckoning(episode, spec, seed: int = 0):
     spec, odo_cov, obs_cov, unknown, options = associating_setup(spec, episode)
     t0 = time.perf_counter()
     poses, covs = dead_reckoning(episode.initial_pose, episode.odometry, episode.control_dt,
-                                 odo_cov)
+                                 odo_cov, initial_pose_cov(spec), episode_cov_scale(episode))
     z = np.stack([episode.obs_range, episode.obs_bearing], axis=1)
     means, lm_covs, ids = [], [], []
     slot_of_id: dict[int, int] = {}

@@ -4,7 +4,9 @@ The state is the pose and every mapped landmark, ``x = [x, y, theta, m1x, m1y, .
 with one joint covariance ``P``. Per control block (the steps between two scans)::
 
     pose  <- motion model without noise               (hybridslam.models.motion)
-    P_xx  <- G P_xx G^T + V odometry_cov V^T, per step (closed form, baselines.dead_reckoning)
+    P_xx  <- G P_xx G^T + c V odometry_cov V^T, per step (closed form, baselines.dead_reckoning;
+             c the factor of a bridged step, 1 elsewhere; P_xx starts at
+             diag(initial_pose_std)^2)
     P_xm  <- Phi P_xm,  Phi = G_B ... G_1              (the map does not move)
 
 Per observation, in scan order::
@@ -43,22 +45,25 @@ from ..models.observation import (
     observation_jacobians,
     predict_observation,
 )
+from ..readings import episode_cov_scale
 from .common import (
     associating_setup,
     baseline_result,
+    initial_pose_cov,
     scan_bounds,
 )
 from .dead_reckoning import motion_covariance_path
 
 
 # --- the EKF's math as pure functions -------------------------------------------------------
-def ekf_predict(x, P, odometry, dt, odometry_cov):
+def ekf_predict(x, P, odometry, dt, odometry_cov, cov_scale=None):
     """Move the pose through ``B`` steps. Returns ``x, P`` after the block and the pose path
-    ``(B, 3)`` with its covariances ``(B, 3, 3)``. ``x`` (n,), ``P`` (n, n) are not changed."""
+    ``(B, 3)`` with its covariances ``(B, 3, 3)``. ``x`` (n,), ``P`` (n, n) are not changed;
+    ``cov_scale`` (B,) or None is a factor on each step's ``odometry_cov``."""
     x, P = x.copy(), P.copy()
     path = propagate_block(x[None, :3], odometry, dt)[:, 0]
     before = np.vstack([x[None, :3], path[:-1]])
-    covs, U = motion_covariance_path(before, odometry, dt, odometry_cov, P[:3, :3])
+    covs, U = motion_covariance_path(before, odometry, dt, odometry_cov, P[:3, :3], cov_scale)
     phi = np.eye(3)
     phi[:, 2] += U[-1]
     x[:3] = path[-1]
@@ -137,7 +142,8 @@ def run_ekf_slam(episode, spec, seed: int = 0):
     t0 = time.perf_counter()
     z_all = np.stack([episode.obs_range, episode.obs_bearing], axis=1)
     x = np.asarray(episode.initial_pose, dtype=float).copy()
-    P = np.zeros((3, 3))
+    P = initial_pose_cov(spec)  # the initial belief (variant key initial_pose_std)
+    scale = episode_cov_scale(episode)  # bridged odometry steps, or None
     slot_ids: list[int] = []
     slot_of_id: dict[int, int] = {}
     means, covs = [], []
@@ -148,7 +154,8 @@ def run_ekf_slam(episode, spec, seed: int = 0):
         nonlocal x, P, nxt
         if stop > nxt:
             x, P, path, pcov = ekf_predict(x, P, episode.odometry[nxt:stop],
-                                           episode.control_dt[nxt:stop], odo_cov)
+                                           episode.control_dt[nxt:stop], odo_cov,
+                                           None if scale is None else scale[nxt:stop])
             means.append(path)
             covs.append(pcov)
             nxt = stop

@@ -5,7 +5,8 @@ it ``variant=smoothing`` raises :class:`~hybridslam.errors.ConfigError` saying s
 
 The factor graph, on the same episode and noise the filters see:
 
-* **keyframes**: the pose before step 0 (``x0``, a tight prior at ``initial_pose``) and the
+* **keyframes**: the pose before step 0 (``x0``, a prior at ``initial_pose`` with the standard
+  deviations ``initial_pose_std``, floored at 1e-4, as for every estimator) and the
   pose after every control step with observations;
 * **odometry**: between consecutive keyframes a ``BetweenFactorPose2`` whose measurement is the
   relative pose of the integrated odometry (the filters' noise-free motion model) and whose
@@ -43,12 +44,20 @@ from ..angles import wrap_angle
 from ..checks import check_choice, check_int
 from ..errors import ConfigError
 from ..models.observation import inverse_observation
-from .common import COMMON_KEYS, assumed_noise, baseline_result, check_spec, scan_bounds
+from ..readings import episode_cov_scale
+from .common import (
+    COMMON_KEYS,
+    assumed_noise,
+    baseline_result,
+    check_spec,
+    initial_pose_cov,
+    scan_bounds,
+)
 from .dead_reckoning import dead_reckoning, motion_covariance_path
 
 INSTALL_HINT = "pip install hybridslam[smoothing]  (or: pip install gtsam)"
 _FLOOR = 1e-6 * np.eye(3)
-_PRIOR_SIGMA = 1e-4  # [m, m, rad] the initial pose is known, as for the filters
+_PRIOR_SIGMA = 1e-4  # [m, m, rad] the prior's floor (gtsam needs a positive sigma)
 
 
 def import_gtsam():
@@ -140,6 +149,7 @@ def run_smoothing(episode, spec, seed: int = 0):
     # dead reckoning: initial values, relative motions and their covariances
     K = episode.n_steps
     x0 = np.asarray(episode.initial_pose, dtype=float)
+    scale = episode_cov_scale(episode)  # bridged odometry steps, or None
     dr, _ = dead_reckoning(x0, episode.odometry, episode.control_dt, odo_cov)
     dr_all = np.vstack([x0[None], dr])  # row k + 1 is the pose after step k
     scans = scan_bounds(episode.obs_step)
@@ -153,12 +163,14 @@ def run_smoothing(episode, spec, seed: int = 0):
         hi = key_step[i + 1] + 1 if i + 1 < len(key_step) else K
         if hi > lo:
             grown[lo:hi], phi_u[lo:hi] = motion_covariance_path(
-                dr_all[lo:hi], episode.odometry[lo:hi], episode.control_dt[lo:hi], odo_cov
-            )
+                dr_all[lo:hi], episode.odometry[lo:hi], episode.control_dt[lo:hi], odo_cov,
+                cov_scale=None if scale is None else scale[lo:hi])
 
     X, L = gtsam.symbol_shorthand.X, gtsam.symbol_shorthand.L
     prior = gtsam.PriorFactorPose2(X(0), gtsam.Pose2(*x0),
-                                   gtsam.noiseModel.Isotropic.Sigma(3, _PRIOR_SIGMA))
+                                   gtsam.noiseModel.Diagonal.Sigmas(np.maximum(
+                                       np.sqrt(np.diag(initial_pose_cov(spec, where))),
+                                       _PRIOR_SIGMA)))
     # gtsam orders bearing before range
     br_noise = gtsam.noiseModel.Gaussian.Covariance(np.asarray(obs_cov)[::-1, ::-1].copy())
     slot_of_id: dict[int, int] = {}

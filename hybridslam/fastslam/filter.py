@@ -29,11 +29,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..angles import wrap_angle
+from ..checks import check_finite_array
+from ..errors import ConfigError, InputError
 from ..particles import ParticleSet
 from ..resampling import ResamplingPolicy, effective_sample_size
 from .epoch import Epoch, EpochContext, EpochRecord
-from .proposal import make_proposal
+from .proposal import MotionProposal, make_proposal
 from .slots import SlotMap
 
 PLACEMENTS = ("proposal", "weights", "after_resampling")
@@ -61,6 +63,10 @@ class FastSLAM:
     rng : numpy.random.Generator
     track_prior : keep each particle's motion prior over the epoch (also on when a stage
         ``needs_prior``)
+
+    The initial belief is ``N(initial_pose, diag(config.initial_pose_std)^2)``: FastSLAM 1.0
+    samples its particles from it (with ``rng``), FastSLAM 2.0 starts every particle's carried
+    Gaussian there (a zero standard deviation: the pose is known exactly).
     """
 
     def __init__(self, config, initial_pose, odometry_cov, observation_cov,
@@ -76,10 +82,19 @@ class FastSLAM:
         self.resampling = ResamplingPolicy(config.resampler, config.resample_policy,
                                            config.resample_threshold)
         self.particles = ParticleSet.at_pose(
-            initial_pose,
+            check_finite_array("FastSLAM", "initial_pose", initial_pose, (3,))[0],
             config.particles,
             pose_cov=np.zeros((3, 3)) if self.track_prior else None,
         )
+        p0 = np.diag(np.square(np.asarray(config.initial_pose_std, dtype=float)))
+        if np.any(p0):
+            if isinstance(self.proposal, MotionProposal):
+                # the particles are samples of the initial belief
+                self.particles.poses = self.particles.poses + (
+                    rng.standard_normal((config.particles, 3)) * np.sqrt(np.diag(p0)))
+                self.particles.poses[:, 2] = wrap_angle(self.particles.poses[:, 2])
+            else:
+                self.particles.pose_covs = np.broadcast_to(p0, (config.particles, 3, 3)).copy()
         self.prior_mean = self.particles.poses.copy()
         # (B, M, 3, 3) per-step pose covariances of the last predicted block (FastSLAM 2.0)
         self.path_pose_covs = None
@@ -101,21 +116,41 @@ class FastSLAM:
         return self.proposal.carried_pose_covs(self.particles)
 
     # --- prediction ------------------------------------------------------------------------
-    def predict(self, odometry, dt):
+    def predict(self, odometry, dt, cov_scale=None):
         """Move every particle through ``B`` control steps.
 
         Parameters
         ----------
-        odometry : (B, 2) [m/s, rad/s]; dt : (B,) [s]
+        odometry : (B, 2) [m/s, rad/s]; dt : (B,) [s], >= 0
+        cov_scale : (B,) or None, a factor >= 1 on step k's odometry covariance (a bridged
+            reading, :mod:`hybridslam.readings`): its noise is scaled by ``sqrt(cov_scale[k])``
+            (FastSLAM 1.0) and its covariance growth by ``cov_scale[k]`` (FastSLAM 2.0)
 
         Returns
         -------
-        (B, M, 3) the particles' poses after each step.
+        (B, M, 3) the particles' poses after each step ((0, M, 3) for an empty block).
+
+        Raises
+        ------
+        InputError
+            a non-finite or mis-shaped input, naming it and its first bad row.
         """
-        odometry = np.asarray(odometry, dtype=float).reshape(-1, 2)
-        dt = np.asarray(dt, dtype=float).reshape(-1)
+        odometry = check_finite_array("FastSLAM.predict", "odometry", odometry, (2,))
+        dt = check_finite_array("FastSLAM.predict", "dt", dt)
+        if dt.shape[0] != odometry.shape[0]:
+            raise InputError(f"FastSLAM.predict: odometry has {odometry.shape[0]} rows but dt "
+                             f"{dt.shape[0]}")
+        if np.any(dt < 0):
+            raise InputError(f"FastSLAM.predict: dt must be >= 0 s, got {dt[dt < 0][0]!r}")
+        if cov_scale is not None:
+            cov_scale = check_finite_array("FastSLAM.predict", "cov_scale", cov_scale)
+            if cov_scale.shape != dt.shape or np.any(cov_scale <= 0):
+                raise InputError(f"FastSLAM.predict: cov_scale must be {dt.shape[0]} positive "
+                                 f"factors, got shape {cov_scale.shape}")
+        if odometry.shape[0] == 0:
+            return np.zeros((0, self.particles.size, 3))
         path, self.prior_mean, covs = self.proposal.predict(
-            self.particles, self.prior_mean, odometry, dt, self.rng)
+            self.particles, self.prior_mean, odometry, dt, self.rng, cov_scale)
         if covs is not None:
             self.path_pose_covs = covs
         return path
@@ -135,8 +170,12 @@ class FastSLAM:
         z : (J, 2) ``[range, bearing]`` [m, rad]
         ids : (J,) landmark ids, each at most once in the epoch
         """
-        z = np.asarray(z, dtype=float).reshape(-1, 2)
-        ids = np.asarray(ids)
+        z = check_finite_array("FastSLAM.update", "z", z, (2,))
+        ids = np.asarray(ids).reshape(-1)
+        if ids.shape[0] != z.shape[0] or not (ids.size == 0 or np.issubdtype(ids.dtype,
+                                                                              np.integer)):
+            raise InputError(f"FastSLAM.update: ids must be {z.shape[0]} integers (one per row "
+                             f"of z), got {ids.dtype} shape {ids.shape}")
         if len(np.unique(ids)) != len(ids):
             raise ConfigError("an epoch must observe each landmark id at most once; split it")
         if np.any(ids < 0):
@@ -155,7 +194,7 @@ class FastSLAM:
             self.associator = UnknownAssociation(
                 association_options(self.config.association_options)
             )
-        z = np.asarray(z, dtype=float).reshape(-1, 2)
+        z = check_finite_array("FastSLAM.update_unknown", "z", z, (2,))
         scan = self.associator.associate(self.particles, z, self.observation_cov,
                                          self.pose_covs())
         report = self.update_slots(z, scan.slots, used=scan.used,

@@ -17,9 +17,10 @@ Robotics table 13.3)
 
     as in Bailey and Nieto's toolbox (``sample_proposal``).
 
-A proposal has ``predict(particles, prior_mean, odometry, dt, rng) -> (path, prior_mean,
-path_covs)``, ``refine(ctx)``, ``tracks_prior`` and ``carried_pose_covs(particles)`` (the pose
-covariances the estimate and the association add, None for FastSLAM 1.0).
+A proposal has ``predict(particles, prior_mean, odometry, dt, rng, cov_scale=None) -> (path,
+prior_mean, path_covs)`` (``cov_scale`` (B,): a factor on each step's odometry covariance),
+``refine(ctx)``, ``tracks_prior`` and ``carried_pose_covs(particles)`` (the pose covariances the
+estimate and the association add, None for FastSLAM 1.0).
 """
 
 from __future__ import annotations
@@ -43,13 +44,13 @@ class MotionProposal:
         self._chol = np.linalg.cholesky(self.odometry_cov)
         self.tracks_prior = bool(track_prior)
 
-    def predict(self, p, prior_mean, odometry, dt, rng):
+    def predict(self, p, prior_mean, odometry, dt, rng, cov_scale=None):
         """Sample ``B`` steps (B, 2), (B,) for every particle; (B, M, 3) path."""
-        path = propagate(p.poses, odometry, dt, self.odometry_cov, rng, self._chol)
+        path = propagate(p.poses, odometry, dt, self.odometry_cov, rng, self._chol, cov_scale)
         if self.tracks_prior:
             prior_path = propagate_block(prior_mean, odometry, dt)
             p.pose_covs = block_pose_cov(
-                prior_mean, prior_path, odometry, dt, self.odometry_cov, p.pose_covs
+                prior_mean, prior_path, odometry, dt, self.odometry_cov, p.pose_covs, cov_scale
             )
             prior_mean = prior_path[-1].copy()
         p.poses = path[-1].copy()
@@ -70,15 +71,15 @@ class RefinedProposal:
     def __init__(self, odometry_cov):
         self.odometry_cov = np.asarray(odometry_cov, dtype=float)
 
-    def predict(self, p, prior_mean, odometry, dt, rng):
+    def predict(self, p, prior_mean, odometry, dt, rng, cov_scale=None):
         """Propagate the Gaussians' means and covariances through ``B`` steps; returns the
         (B, M, 3) mean path, the prior mean and the (B, M, 3, 3) covariances per step."""
         path = propagate_block(p.poses, odometry, dt)
-        covs = self._grow_pose_covs(p, p.poses, path, odometry, dt)
+        covs = self._grow_pose_covs(p, p.poses, path, odometry, dt, cov_scale)
         p.poses = path[-1].copy()
         return path, p.poses, covs
 
-    def _grow_pose_covs(self, p, start, path, odometry, dt):
+    def _grow_pose_covs(self, p, start, path, odometry, dt, cov_scale=None):
         # P_k = G P_k-1 G^T + V odometry_cov V^T, linearised along the mean path (a loop over
         # the block's steps; every particle at once)
         P = p.pose_covs
@@ -86,7 +87,8 @@ class RefinedProposal:
         stack = np.empty((odometry.shape[0],) + P.shape)
         for b in range(odometry.shape[0]):
             G, V = motion_jacobians(before[b], odometry[b, 0], odometry[b, 1], dt[b])
-            P = sandwich(G, P) + sandwich(V, self.odometry_cov)
+            Q = self.odometry_cov if cov_scale is None else cov_scale[b] * self.odometry_cov
+            P = sandwich(G, P) + sandwich(V, Q)
             stack[b] = P
         p.pose_covs = P
         return stack

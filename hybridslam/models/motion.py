@@ -8,7 +8,9 @@ Model (midpoint integration, exact for straight lines, second order on arcs)::
     theta'  = wrap(theta + omega dt)
 
 Control noise is additive on the odometry: ``[v, omega] + e``, ``e ~ N(0, odometry_cov)``, drawn
-independently every control step; ``odometry_cov`` is in ``[(m/s)^2, (rad/s)^2]``.
+independently every control step; ``odometry_cov`` is in ``[(m/s)^2, (rad/s)^2]``. A per-step
+factor ``cov_scale`` (B,) (bridged readings, :mod:`hybridslam.readings`) makes the covariance of
+step k ``cov_scale[k] * odometry_cov``: its noise is scaled by ``sqrt(cov_scale[k])``.
 """
 
 import numpy as np
@@ -72,18 +74,21 @@ def propagate_block(poses, odometry, dt, noise=None):
     return out
 
 
-def propagate(poses, odometry, dt, odometry_cov, rng, chol=None):
+def propagate(poses, odometry, dt, odometry_cov, rng, chol=None, cov_scale=None):
     """Sample the motion model over a block: ``(B, M, 3)`` poses after each step.
 
     Noise is drawn as one ``(B, M, 2)`` array, which consumes the generator exactly as ``B``
     single-step draws of ``(M, 2)`` do, so block and step-by-step runs agree bit for bit.
-    ``chol`` is the Cholesky factor of ``odometry_cov`` where the caller keeps it.
+    ``chol`` is the Cholesky factor of ``odometry_cov`` where the caller keeps it;
+    ``cov_scale`` (B,) or None multiplies step k's covariance (its noise by the square root).
     """
     m = poses.shape[0]
     b = odometry.shape[0]
     if chol is None:
         chol = np.linalg.cholesky(odometry_cov)
     noise = rng.standard_normal((b, m, 2)) @ chol.T
+    if cov_scale is not None:
+        noise = noise * np.sqrt(np.asarray(cov_scale, dtype=float))[:, None, None]
     return propagate_block(poses, odometry, dt, noise)
 
 
@@ -111,7 +116,7 @@ def motion_jacobians(poses, v, omega, dt):
     return G, V
 
 
-def block_pose_cov(start, path, odometry, dt, odometry_cov, P0):
+def block_pose_cov(start, path, odometry, dt, odometry_cov, P0, cov_scale=None):
     """The linearised pose covariance after a block, in one pass over all its steps.
 
     Equals ``B`` steps of ``P_k = G_k P_k-1 G_k^T + V_k odometry_cov V_k^T`` along the mean path:
@@ -124,6 +129,7 @@ def block_pose_cov(start, path, odometry, dt, odometry_cov, P0):
     start : (M, 3) mean poses before the block; path : (B, M, 3) after each step
     odometry : (B, 2) [m/s, rad/s]; dt : (B,) [s]; odometry_cov : (2, 2)
     P0 : (M, 3, 3) the covariance before the block
+    cov_scale : (B,) or None, factor on step k's ``odometry_cov``
 
     Returns
     -------
@@ -143,6 +149,8 @@ def block_pose_cov(start, path, odometry, dt, odometry_cov, P0):
     W = (Q[0, 0] * v0[:, None] * v0[None, :]
          + Q[0, 1] * (v0[:, None] * v1[None, :] + v1[:, None] * v0[None, :])
          + Q[1, 1] * v1[:, None] * v1[None, :])  # (3, 3, B, M) = V Q V^T
+    if cov_scale is not None:
+        W = W * np.asarray(cov_scale, dtype=float)[:, None]
     cols = np.cumsum(np.stack([-vel * dt * s, vel * dt * c]), axis=1)  # (2, B, M) running sums
     d = cols[:, -1:] - np.concatenate([np.zeros_like(cols[:, :1]), cols], axis=1)  # (2, B+1, M)
     X = np.concatenate([np.moveaxis(P0, (-2, -1), (0, 1))[:, :, None], W], axis=2)
