@@ -344,8 +344,13 @@ def save_episode(ep: Episode, path: str | os.PathLike) -> None:
     arrays = ep.arrays()
     arrays["meta_json"] = np.array(json.dumps(ep.meta, default=str))
     tmp = path + ".tmp.npz"
-    np.savez_compressed(tmp, **arrays)
-    os.replace(tmp, path)
+    try:
+        np.savez_compressed(tmp, **arrays)
+        os.replace(tmp, path)
+    except BaseException:  # an error or a signal: no half-written file stays behind
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
 
 
 _ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
@@ -389,7 +394,7 @@ def load_episode(path: str | os.PathLike, *, invalid_readings: str = "error") ->
     and ``meta["odometry_cov_scale"]`` the variance factor of each bridged step (a list of
     ``[step, factor]``), which a filter should apply to that step's odometry covariance.
     """
-    from .readings import clean_readings
+    from .readings import cleaned_episode
 
     path = os.fspath(path)
     _sniff(path)
@@ -418,18 +423,7 @@ def load_episode(path: str | os.PathLike, *, invalid_readings: str = "error") ->
                                f"object, got a JSON {type(meta).__name__}")
     known = set(_REQUIRED) | set(_OPTIONAL)
     kw = {name: value for name, value in contents.items() if name in known}
-    kw, scale, report = clean_readings(kw, invalid_readings, where=f"episode file '{path}'")
-    cleaned = report.observations_dropped or report.odometry_bridged
-    # an episode written after an earlier drop is clean: it keeps the counts and factors of
-    # that first cleaning (the factors still belong to its bridged steps)
-    if invalid_readings != "error" and (cleaned or "invalid_readings" not in meta):
-        meta = {**meta, "invalid_readings": report.as_dict(),
-                "odometry_cov_scale": [[int(k), float(scale[k])]
-                                       for k in np.flatnonzero(scale != 1.0)]}
-    try:
-        return Episode(**kw, meta=meta)
-    except EpisodeError as err:
-        raise EpisodeError(f"episode file '{path}': {err}") from err
+    return cleaned_episode(kw, meta, invalid_readings, where=f"episode file '{path}'")
 
 
 def episode_sha256(ep: Episode) -> str:

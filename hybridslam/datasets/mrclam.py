@@ -55,6 +55,7 @@ from ..angles import wrap_angle
 from ..checks import check_int, set_fields
 from ..episode import Episode
 from ..errors import ConfigError, DatasetError
+from ..readings import cleaned_episode
 
 __all__ = [
     "DOWNLOAD_URL",
@@ -289,17 +290,19 @@ class MrclamOptions:
             if isinstance(value, list):  # what a YAML file or OmegaConf gives
                 set_fields(self, **{name: tuple(value)})
 
-    def load(self) -> Episode:
+    def load(self, invalid_readings: str = "error") -> Episode:
         """Find the dataset folder (:func:`locate_dataset`) and load :attr:`robot` from it;
         ``meta['world_name']`` names the recording (``mrclam-dataset6-robot1``) and
-        ``meta['load_report']`` holds the :class:`LoadReport` as a dict."""
+        ``meta['load_report']`` holds the :class:`LoadReport` as a dict. ``invalid_readings``
+        (``error`` | ``drop``): :mod:`hybridslam.readings`."""
         if self.path in (None, ""):
             raise ConfigError("MRCLAM option 'path' is required: a folder holding dataset6/ "
                               "(etc.) or a dataset folder")
         folder = locate_dataset(os.path.expanduser(str(self.path)), self.dataset)
         window = {f.name: getattr(self, f.name) for f in fields(self)
                   if f.name not in ("path", "dataset", "robot")}
-        episode, report = load_mrclam(folder, self.robot, **window)
+        episode, report = load_mrclam(folder, self.robot, **window,
+                                      invalid_readings=invalid_readings)
         episode.meta["world_name"] = f"mrclam-{os.path.basename(folder)}-robot{self.robot}"
         episode.meta["load_report"] = report.as_dict()
         return episode
@@ -315,6 +318,7 @@ def load_mrclam(
     observation_std=MrclamOptions.observation_std,
     time_shift_s: float = MrclamOptions.time_shift_s,
     gain_correction=MrclamOptions.gain_correction,
+    invalid_readings: str = "error",
 ) -> tuple[Episode, LoadReport]:
     """Load one robot of one MRCLAM dataset folder as an :class:`~hybridslam.episode.Episode`.
 
@@ -325,6 +329,8 @@ def load_mrclam(
     start_s, duration_s : the window [s], from the first odometry row with ground truth;
         ``duration_s=None`` runs to the end of the truth span.
     hide_ids : set ``obs_id`` to -1 (unknown association); ``obs_true_id`` keeps the ids.
+    invalid_readings : ``error`` | ``drop`` non-finite or implausible odometry and
+        observations (:func:`hybridslam.readings.cleaned_episode`)
     odometry_std : ``(v, omega)`` [m/s, rad/s], nominal per-step std-dev (diagonal
         ``odometry_cov``); the default is sized for the command's correlated error.
     observation_std : ``(range, bearing)`` [m, rad] (diagonal ``observation_cov``).
@@ -391,7 +397,7 @@ def load_mrclam(
     obs_true_id = subjects[keep]
     obs_step = np.searchsorted(t_abs, obs_t, side="right") - 1
 
-    episode = Episode(
+    episode = cleaned_episode(dict(
         control_t=t_abs - t_ref,
         control_dt=control_dt,
         odometry=odometry,
@@ -406,7 +412,7 @@ def load_mrclam(
         odometry_cov=np.diag(odo_std**2),
         observation_cov=np.diag(obs_std**2),
         obs_true_id=obs_true_id,
-        meta={
+    ), {
             "source": "UTIAS MRCLAM",
             "dataset_dir": os.path.abspath(root),
             "dataset": os.path.basename(os.path.abspath(root)),
@@ -418,8 +424,7 @@ def load_mrclam(
             "time_shift_s": float(time_shift_s),
             "gain_correction": gains.tolist(),
             "landmark_id": "MRCLAM subject number (6-20)",
-        },
-    )
+    }, invalid_readings, where=f"MRCLAM dataset '{os.path.abspath(root)}' robot {robot}")
     report = LoadReport(
         dataset_dir=os.path.abspath(root),
         robot=int(robot),

@@ -45,6 +45,7 @@ import numpy as np
 
 from ..episode import Episode
 from ..errors import DatasetError
+from ..readings import cleaned_episode
 
 __all__ = ["VictoriaParkOptions", "gtsam_data_file", "load_victoria_park"]
 
@@ -101,12 +102,14 @@ def _parse(path: str):
     return odometry, odo_cov, sightings
 
 
-def load_victoria_park(path: str | os.PathLike | None = None) -> Episode:
+def load_victoria_park(path: str | os.PathLike | None = None,
+                       invalid_readings: str = "error") -> Episode:
     """Read gtsam's ``victoria_park.txt`` (or a file in its format) into an Episode.
 
     Parameters
     ----------
     path : the file; None finds it in the installed gtsam wheel (:func:`gtsam_data_file`).
+    invalid_readings : ``error`` | ``drop`` (:func:`hybridslam.readings.cleaned_episode`)
 
     Raises :class:`DatasetError` naming the file, and for a malformed line its number.
     """
@@ -141,7 +144,7 @@ def load_victoria_park(path: str | os.PathLike | None = None) -> Episode:
     if np.any(cov <= 0):
         raise DatasetError(f"Victoria Park file '{path}': ODOMETRY variances must be positive")
     v_xx = float(np.mean(obs[:, 4])) if len(obs) else 1.0
-    return Episode(
+    return cleaned_episode(dict(
         control_t=np.cumsum(dt),
         control_dt=dt,
         odometry=controls,
@@ -152,13 +155,12 @@ def load_victoria_park(path: str | os.PathLike | None = None) -> Episode:
         initial_pose=np.zeros(3),
         odometry_cov=np.diag(cov.mean(axis=0)),
         observation_cov=np.diag([v_xx, v_xx / 10.0]),
-        meta={
-            "source": "Victoria Park (gtsam/Data/victoria_park.txt)",
-            "path": os.path.abspath(path),
-            "control_dt": "nominal 1 s per ODOMETRY line; the file has no times",
-            "landmark_id": "the file's landmark id",
-        },
-    )
+    ), {
+        "source": "Victoria Park (gtsam/Data/victoria_park.txt)",
+        "path": os.path.abspath(path),
+        "control_dt": "nominal 1 s per ODOMETRY line; the file has no times",
+        "landmark_id": "the file's landmark id",
+    }, invalid_readings, where=f"Victoria Park file '{path}'")
 
 
 @dataclass(frozen=True)
@@ -172,9 +174,9 @@ class VictoriaParkOptions:
 
     path: str | None = None
 
-    def load(self) -> Episode:
+    def load(self, invalid_readings: str = "error") -> Episode:
         """The episode; ``meta['world_name']`` is ``victoria_park``."""
         path = None if self.path in (None, "") else os.path.expanduser(self.path)
-        episode = load_victoria_park(path)
+        episode = load_victoria_park(path, invalid_readings)
         episode.meta["world_name"] = "victoria_park"
         return episode

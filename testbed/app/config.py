@@ -44,15 +44,16 @@ from pathlib import Path
 from typing import Any
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING, DictConfig, OmegaConf
+from omegaconf import MISSING, DictConfig, MissingMandatoryValue, OmegaConf
 
 from hybridslam.baselines.common import ASSOCIATION_KEYS, COMMON_KEYS
-from hybridslam.baselines.smoothing import SmoothingOptions
-from hybridslam.checks import check_int, from_mapping
+from hybridslam.baselines.smoothing import SmoothingOptions, import_gtsam
+from hybridslam.checks import check_choice, check_int, from_mapping
 from hybridslam.config import FIELDS as FILTER_FIELDS
 from hybridslam.config import FilterConfig
 from hybridslam.datasets import DATASETS
 from hybridslam.errors import ConfigError
+from hybridslam.readings import INVALID_READINGS
 from hybridslam.resampling import get_resampler
 from hybridslam.variants import filter_config_from_mapping
 
@@ -171,6 +172,14 @@ class AppConfig:
     world, variant : loose mappings (see the module docstring)
     seed : root of the simulation's noise streams and the filter's seed
     episode : path of an ``.npz`` episode to replay instead of simulating, or None
+    world_file : path of a YAML world file (read as data, ``yaml.safe_load``) used instead of
+        the ``world`` group; ``world=PATH.yaml`` on the command line becomes this key
+        (:func:`testbed.app.run.main`)
+    invalid_readings : ``drop`` (drop invalid observations, bridge invalid odometry) or
+        ``error``, for replayed episodes and datasets (:mod:`hybridslam.readings`)
+    overwrite : replace a run already in the output folder (its files are removed first)
+    resume : in a sweep, skip the jobs whose folder holds a finished run
+        (:mod:`testbed.app.rundir`)
     progress : show a progress bar on stderr; None: only when stderr is a terminal
     plots : a mapping (``figures``: write ``map.png`` and ``errors.png``; ``animation``: write
         ``animation.gif``/``.mp4``, with the options of
@@ -189,6 +198,10 @@ class AppConfig:
     dataset: dict[str, Any] = field(default_factory=lambda: {"name": "none"})
     seed: int = 0
     episode: str | None = None
+    world_file: str | None = None
+    invalid_readings: str = "drop"
+    overwrite: bool = False
+    resume: bool = False
     progress: bool | None = None
     # Any, so that plots=false (tests, sweeps) and plots.animation=true both override it
     plots: Any = field(default_factory=_plots_default)
@@ -221,6 +234,9 @@ class Settings:
     animation: Any = None  # AnimationOptions, or None: no animation
     record_rerun: bool = False
     faults: FaultConfig | None = None
+    invalid_readings: str = "drop"
+    overwrite: bool = False
+    resume: bool = False
 
     @property
     def mode(self) -> str:
@@ -241,8 +257,18 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
     """Check the composed ``cfg`` (an :class:`AppConfig` DictConfig) and build the run's objects.
 
     ``overrides`` are the command line's (Hydra's ``overrides.task``); they decide where a
-    replay takes its estimator noise from (see :class:`EstimatorNoise`).
+    replay takes its estimator noise from (see :class:`EstimatorNoise`). A value that is
+    still mandatory (``???``, e.g. ``dataset.path`` of ``dataset=mrclam``) is a ConfigError
+    naming the key.
     """
+    try:
+        return _build_settings(cfg, list(overrides))
+    except MissingMandatoryValue as err:
+        key = getattr(err, "full_key", None) or "a value"
+        raise ConfigError(f"{key} is required and has no value; set {key}=...") from err
+
+
+def _build_settings(cfg, overrides: list) -> Settings:
     seed = check_int("config", "seed", cfg.seed, lo=0)
     robot = from_mapping(RobotConfig, _plain(cfg.robot))
     episode = None if cfg.episode in (None, "") else Path(str(cfg.episode)).expanduser()
@@ -271,6 +297,24 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
     dataset = _plain(cfg.dataset) if dataset_selected(cfg.get("dataset")) else None
     if dataset is not None and episode is not None:
         raise ConfigError("set either episode=PATH or dataset=NAME, not both")
+    invalid_readings = check_choice("", "invalid_readings",
+                                    cfg.get("invalid_readings", "drop"), INVALID_READINGS)
+    association = (filter_config.association if filter_config is not None
+                   else variant.get("association", "known"))
+    if dataset is not None and dataset.get("hide_ids") and association != "unknown":
+        raise ConfigError("dataset.hide_ids=true hides the landmark ids, but "
+                          f"variant.association={association} needs them; set "
+                          "variant.association=unknown")
+    if variant.get("kind") == "smoothing":
+        import_gtsam()  # the optional dependency, named with its install hint
+    world_file = cfg.get("world_file")
+    if world_file not in (None, "") and (episode is not None or dataset is not None):
+        raise ConfigError("world_file (world=PATH) simulates a world; it cannot go with "
+                          "episode= or dataset=")
+    if world_file not in (None, "") and any(o.lstrip("+~").startswith("world.")
+                                             for o in overrides):
+        raise ConfigError("world.KEY overrides apply to the world group, not to a world file "
+                          f"'{world_file}'; edit the file instead")
     faults = from_mapping(FaultConfig, _plain(cfg.faults), "faults") if "faults" in cfg else None
     if faults is not None and faults.active and (episode is not None or dataset is not None):
         raise ConfigError("faults are injected into the simulation; a replayed episode or a "
@@ -290,7 +334,8 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         episode=episode,
         dataset=dataset,
         world=None if (episode is not None or dataset is not None) else checked_world(
-            _plain(cfg.world), robot
+            _plain(cfg.world) if world_file in (None, "") else Path(str(world_file)).expanduser(),
+            robot,
         ),
         robot=robot,
         sensor=sensor,
@@ -307,6 +352,9 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         animation=_plots(cfg.plots, filter_config, check_variant=True)[1],
         record_rerun=_record_rerun(cfg, filter_config),
         faults=faults if faults is not None and faults.active else None,
+        invalid_readings=invalid_readings,
+        overwrite=bool(cfg.get("overwrite", False)),
+        resume=bool(cfg.get("resume", False)),
     )
 
 
@@ -348,9 +396,10 @@ def _record_rerun(cfg, filter_config) -> bool:
     return True
 
 
-def checked_world(mapping: dict, robot: RobotConfig) -> WorldSpec:
-    """The world node as a :class:`WorldSpec`, checked for collisions before any simulation
-    (:func:`testbed.sim.world_checks.check_world`: errors raise, warnings go to the log)."""
+def checked_world(mapping, robot: RobotConfig) -> WorldSpec:
+    """The world node (or a world file's path) as a :class:`WorldSpec`, checked for collisions
+    before any simulation (:func:`testbed.sim.world_checks.check_world`: errors raise, warnings
+    go to the log)."""
     world = load_world(mapping)
     for message in check_world(world, robot):
         logging.getLogger(__name__).warning(message)

@@ -183,3 +183,8 @@ def read_tum(path) -> tuple[np.ndarray, np.ndarray]:
     table = np.loadtxt(path, comments="#", ndmin=2)
     yaw = 2.0 * np.arctan2(table[:, 6], table[:, 7])
     return table[:, 0], np.column_stack([table[:, 1], table[:, 2], wrap_angle(yaw)])
+
+
+def read_metrics(path) -> dict:
+    """A ``metrics.json`` back as a dict."""
+    return json.loads(Path(path).read_text())

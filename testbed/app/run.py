@@ -14,7 +14,9 @@ The files written are listed in ``docs/app.md`` and :mod:`testbed.app.outputs`.
 
 from __future__ import annotations
 
+import dataclasses
 import os
+import signal
 import sys
 import time
 from collections.abc import Iterable
@@ -34,10 +36,19 @@ from . import outputs, viz
 from .config import Settings, build_settings
 from .noise import assumed_noise
 from .paths import conf_dir
+from .preflight import check_memory
 from .progress import Bar, progress_enabled
+from .rundir import (
+    Interrupted,
+    RunFolder,
+    install_signal_handlers,
+    read_status,
+    remove_unstarted,
+    signal_of,
+)
 from .sources import SOURCES
 
-__all__ = ["main", "run"]
+__all__ = ["EXIT_INCOMPLETE", "incomplete_reasons", "main", "run", "world_arguments"]
 
 SUMMARY_KEYS = (
     ("steps", "{:d}"), ("sim_time_s", "{:.1f}"), ("rmse_pose_m", "{:.3f}"),
@@ -71,12 +82,53 @@ def _summary(metrics: dict, out: Path) -> str:
     return "\n".join(lines)
 
 
+#: exit status of a run that finished but is ``incomplete`` (metrics.json ``status``)
+EXIT_INCOMPLETE = 3
+
+
+def incomplete_reasons(metrics: dict) -> list[str]:
+    """Why a simulated run did not do what it was set to: a timeout before its waypoints, time
+    in contact with a landmark. Empty for a complete run (and for replays and datasets, whose
+    recorded outcome is the recording's)."""
+    reasons = []
+    if metrics.get("mode") != "simulate":
+        return reasons
+    if metrics.get("waypoints_reached") is False:
+        reasons.append(f"timed out (sim.max_duration_s) after {metrics.get('waypoints_visited')} "
+                       f"of {metrics.get('waypoints_total')} waypoints")
+    if metrics.get("landmark_contacts"):
+        reasons.append(f"{metrics['landmark_contacts']} step(s) in contact with landmark(s) "
+                       f"{metrics.get('landmarks_touched')}")
+    return reasons
+
+
+def _landmark_count(s: Settings, episode: Episode | None) -> int:
+    if episode is None:
+        return len(s.world.landmarks) if s.world is not None else 0
+    ids = episode.landmark_ids if episode.landmark_ids is not None else episode.obs_true_id
+    if ids is None:
+        ids = episode.obs_id
+    n = len(np.unique(ids))
+    # unknown association: every observation may start a landmark, but not more than 4N do
+    return n if s.filter_config is None or s.filter_config.association == "known" else 4 * n
+
+
+def _check_memory(s: Settings, episode: Episode | None) -> None:
+    if s.filter_config is not None:
+        check_memory(s.filter_config.particles, _landmark_count(s, episode),
+                     s.filter_config.association == "unknown")
+
+
 def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> dict:
     """Run the experiment ``cfg`` describes and write its files into ``output_dir``.
 
-    The episode comes from the source of the run's mode (:data:`testbed.app.sources.SOURCES`:
-    simulate, replay or dataset); unless the source ran the filter already (closed loop), the
-    variant runs over it; then the metrics, tables and plots are written.
+    The settings are checked first (:func:`~testbed.app.config.build_settings`, the memory the
+    filter needs, :mod:`testbed.app.preflight`); a folder that holds a run already is refused
+    unless ``overwrite`` or ``resume`` (:class:`~testbed.app.rundir.RunFolder`). The episode
+    comes from the source of the run's mode (:data:`testbed.app.sources.SOURCES`: simulate,
+    replay or dataset); unless the source ran the filter already (closed loop), the variant
+    runs over it; then the metrics, tables and plots are written, and ``run_status.json``
+    last. A run that fails before its work starts leaves no folder.
 
     Parameters
     ----------
@@ -86,17 +138,33 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
 
     Returns
     -------
-    the metrics written to ``metrics.json``.
+    the metrics written to ``metrics.json`` (``status``: ``complete`` or ``incomplete``, with
+    ``incomplete_reasons``); a resumed run that was finished already returns its metrics.
     """
     t_start = time.perf_counter()
     s = build_settings(cfg, overrides)
     out = Path(output_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    keep = [s.episode] if s.episode is not None and s.episode.exists() else []
+    folder = RunFolder(out, overwrite=s.overwrite, resume=s.resume, keep=keep)
+    if folder.skip:
+        print(f"skipped (finished already): {out}")
+        return outputs.read_metrics(out / "metrics.json")
+    with folder.guard():
+        if s.mode == "simulate":
+            _check_memory(s, None)
+            folder.start()
+        return _run(s, out, folder, t_start)
+
+
+def _run(s: Settings, out: Path, folder: RunFolder, t_start: float) -> dict:
     # the snapshots of the animation / Rerun recording: a closed loop filters while it
     # simulates, so its collector exists first (a source that does not filter ignores it)
     snap = viz.snapshot_collector(s) if s.mode == "simulate" else None
     src = SOURCES[s.mode](s, [snap] if snap else [])
     episode, result = src.episode, src.result
+    if not folder.started:  # a recording was loaded: check it fits before filtering
+        _check_memory(s, episode)
+        folder.start()
     _write_episode(episode, out, s.episode)
 
     nominal, (odo_cov, obs_cov), sources = assumed_noise(s, episode if src.recorded else None)
@@ -130,8 +198,13 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         "estimator_noise_source": sources,
         "estimator_odometry_std": np.sqrt(np.diag(odo_cov)).tolist(),
         "estimator_observation_std": np.sqrt(np.diag(obs_cov)).tolist(),
-        "total_wall_s": time.perf_counter() - t_start,
+        # what a report must not pool across: the simulated noise (None for recordings)
+        "sim_noise": None if src.recorded else dataclasses.asdict(s.noise),
     })
+    reasons = incomplete_reasons(metrics)
+    metrics["status"] = "incomplete" if reasons else "complete"
+    metrics["incomplete_reasons"] = reasons
+    metrics["total_wall_s"] = time.perf_counter() - t_start
     outputs.write_metrics(out / "metrics.json", metrics)
     _write_tables(out, result, episode)
     if s.record_weights:
@@ -140,7 +213,10 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         _write_plots(out, result, episode, s, metrics)
     if snap is not None:
         viz.write(out, s, result, episode, snap, progress=progress_enabled(s.progress))
+    folder.mark(metrics["status"], reasons=reasons)  # last: the run's outputs are complete
     print(_summary(metrics, out))
+    if reasons:
+        print(f"incomplete: {'; '.join(reasons)}", file=sys.stderr)
     return metrics
 
 
@@ -183,15 +259,71 @@ def _one_line(err: BaseException) -> str:
     return " ".join(str(err).split())
 
 
+#: sweep jobs that ended incomplete in this process (a sweep goes on; main exits 3 at its end)
+_INCOMPLETE: list[str] = []
+
+
 @hydra.main(version_base="1.3", config_path=str(conf_dir(strict=False)), config_name="config")
-def main(cfg) -> None:
-    """Hydra entry point (``hybridslam-run``, ``python -m testbed.app.run``)."""
+def hydra_main(cfg) -> None:
+    """Hydra's task function: one run (one job of a sweep)."""
+    from hydra.types import RunMode
+
     hc = HydraConfig.get()
     try:
-        run(cfg, hc.runtime.output_dir, hc.overrides.task)
+        metrics = run(cfg, hc.runtime.output_dir, hc.overrides.task)
     except HybridSlamError as err:
+        if read_status(hc.runtime.output_dir) is None:
+            remove_unstarted(hc.runtime.output_dir)  # the folder Hydra made for nothing
         print(f"hybridslam-run: error: {_one_line(err)}", file=sys.stderr)
         sys.exit(2)
+    if metrics.get("status") == "incomplete":
+        if hc.mode == RunMode.MULTIRUN:
+            _INCOMPLETE.append(str(hc.runtime.output_dir))
+        else:
+            sys.exit(EXIT_INCOMPLETE)
+
+
+_WORLD_SUFFIXES = (".yaml", ".yml")
+
+
+def world_arguments(argv: list[str]) -> list[str]:
+    """The command line with ``world=PATH.yaml`` (or a sweep ``world=a.yaml,b.yaml``) turned
+    into ``world_file=...``: Hydra reads ``world=X`` as an option of the config group
+    ``world``, and a group option cannot be a file path, so the app routes a value that ends
+    in ``.yaml`` / ``.yml`` to the ``world_file`` key, whose file is read as data with
+    ``yaml.safe_load`` (never composed by Hydra, so it cannot carry Hydra directives).
+    Names of the group (``world=simple``) stay as they are."""
+    out = []
+    for arg in argv:
+        key, sep, value = arg.partition("=")
+        parts = value.split(",")
+        if (sep and key in ("world", "+world")
+                and all(p.strip().endswith(_WORLD_SUFFIXES) for p in parts)):
+            out.append(f"world_file={value}")
+        else:
+            out.append(arg)
+    return out
+
+
+def main() -> None:
+    """``hybridslam-run`` (``python -m testbed.app.run``): ``world=PATH.yaml`` becomes
+    ``world_file=PATH.yaml`` (:func:`world_arguments`), then Hydra runs :func:`hydra_main`.
+
+    Exit status: 0 a complete run (or sweep); 2 bad input (one line on stderr, before any
+    work); 3 a run (or some job of a sweep) ``incomplete``; 130 / 143 interrupted by SIGINT /
+    SIGTERM (one line ``interrupted``; the job's folder is marked ``interrupted``)."""
+    sys.argv = [sys.argv[0], *world_arguments(sys.argv[1:])]
+    install_signal_handlers()
+    try:
+        hydra_main()
+    except (KeyboardInterrupt, Interrupted) as err:
+        signum = signal_of(err)
+        print(f"hybridslam-run: interrupted ({signal.Signals(signum).name})", file=sys.stderr)
+        sys.exit(128 + signum)
+    if _INCOMPLETE:
+        print(f"hybridslam-run: {len(_INCOMPLETE)} job(s) incomplete: "
+              f"{', '.join(_INCOMPLETE)}", file=sys.stderr)
+        sys.exit(EXIT_INCOMPLETE)
 
 
 if __name__ == "__main__":

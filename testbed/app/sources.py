@@ -130,9 +130,10 @@ def _world_name(episode: Episode, path: Path) -> str:
 
 
 def from_replay(s, collect=()) -> Sourced:
-    """Load the recorded episode ``s.episode``."""
-    episode = load_episode(s.episode)
+    """Load the recorded episode ``s.episode`` (``invalid_readings``: drop or error)."""
+    episode = load_episode(s.episode, invalid_readings=s.invalid_readings)
     extra = {k: episode.meta[k] for k in REPLAYED_META if k in episode.meta}
+    extra["invalid_readings"] = episode.meta.get("invalid_readings")
     extra["filter_initial_pose"] = episode.initial_pose.tolist()
     steer_by = episode.meta.get("config", {}).get("sim", {}).get("steer_by")
     return Sourced(episode, None, extra, _world_name(episode, s.episode), steer_by,
@@ -141,8 +142,9 @@ def from_replay(s, collect=()) -> Sourced:
 
 def from_dataset(s, collect=()) -> Sourced:
     """Load the recorded dataset ``s.dataset`` names."""
-    episode = episode_from_dataset(s.dataset)
-    extra = {"filter_initial_pose": episode.initial_pose.tolist()}
+    episode = episode_from_dataset(s.dataset, s.invalid_readings)
+    extra = {"filter_initial_pose": episode.initial_pose.tolist(),
+             "invalid_readings": episode.meta.get("invalid_readings")}
     world_name = str(episode.meta.get("world_name") or s.dataset.get("name"))
     return Sourced(episode, None, extra, world_name, None, recorded=True)
 
@@ -202,8 +204,9 @@ def dataset_selected(cfg) -> bool:
     return bool(spec) and spec.get("name", "none") not in (None, "none")
 
 
-def episode_from_dataset(cfg) -> Episode:
-    """The episode a ``dataset`` config (a mapping or DictConfig) describes.
+def episode_from_dataset(cfg, invalid_readings: str = "drop") -> Episode:
+    """The episode a ``dataset`` config (a mapping or DictConfig) describes; invalid readings
+    are dropped (bridged) or refused (``invalid_readings``, :mod:`hybridslam.readings`).
 
     ``name`` picks the options class in :data:`hybridslam.datasets.DATASETS`; every other key
     is one of its fields (absent or null: the field's default). ``meta['world_name']`` names
@@ -218,4 +221,4 @@ def episode_from_dataset(cfg) -> Episode:
                           "dataset6/ (etc.) or a dataset folder")
     options = from_mapping(DATASETS[name], {k: v for k, v in spec.items() if v is not None},
                            f"dataset={name}")
-    return options.load()
+    return options.load(invalid_readings=invalid_readings)

@@ -20,6 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from hybridslam.checks import check_number, set_fields
+from hybridslam.episode import MAX_ANGLE, MAX_RANGE, MAX_SPEED, MAX_TURN_RATE
 
 __all__ = ["NoiseConfig", "quantise", "encoder_odometry", "WheelOdometry"]
 
@@ -55,10 +56,14 @@ class NoiseConfig:
         o = "noise"
         set_fields(
             self,
-            v_std=check_number(o, "v_std", self.v_std, lo=0.0, unit="m/s"),
-            omega_std=check_number(o, "omega_std", self.omega_std, lo=0.0, unit="rad/s"),
-            range_std=check_number(o, "range_std", self.range_std, lo=0.0, unit="m"),
-            bearing_std=check_number(o, "bearing_std", self.bearing_std, lo=0.0, unit="rad"),
+            # physical bounds (hybridslam.episode): noise beyond them overflows the filters
+            v_std=check_number(o, "v_std", self.v_std, lo=0.0, hi=MAX_SPEED, unit="m/s"),
+            omega_std=check_number(o, "omega_std", self.omega_std, lo=0.0, hi=MAX_TURN_RATE,
+                                   unit="rad/s"),
+            range_std=check_number(o, "range_std", self.range_std, lo=0.0, hi=MAX_RANGE,
+                                   unit="m"),
+            bearing_std=check_number(o, "bearing_std", self.bearing_std, lo=0.0, hi=MAX_ANGLE,
+                                     unit="rad"),
         )
 
     @property

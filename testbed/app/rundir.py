@@ -1,0 +1,173 @@
+"""A run's output folder: never overwrite a run by accident, mark how a run ended, survive signals.
+
+Every run writes ``run_status.json`` into its folder (atomically, :mod:`testbed.app.outputs`):
+
+==================  ==========================================================================
+``status``          meaning
+==================  ==========================================================================
+``running``         written before the simulation / filtering starts; left by a killed process
+                    (SIGKILL, power loss)
+``complete``        every output written; this marker is written **last**
+``incomplete``      every output written, but the run did not do what it was set to (a timeout
+                    before the waypoints, time in contact with a landmark; ``reasons``)
+``interrupted``     ended by SIGINT / SIGTERM (``signal``); outputs are partial
+``failed``          ended by an error after the work started (``error``)
+==================  ==========================================================================
+
+:class:`RunFolder` decides what happens to a folder that already holds a run (``metrics.json``,
+``episode.npz`` or ``run_status.json``): refuse (the default, one line naming the folder),
+``overwrite=true`` (remove the old run's files first; Hydra's own ``.hydra/`` and log stay), or
+``resume=true`` (skip a run whose marker says ``complete`` or ``incomplete``; rerun any other).
+A run that fails *before* its work started leaves no folder behind (the one Hydra made is
+removed when it holds nothing but Hydra's files).
+
+Signals: :func:`install_signal_handlers` turns SIGTERM into :class:`Interrupted` (SIGINT is
+Python's ``KeyboardInterrupt``); the app prints one line and exits 128 + the signal number
+(130, 143).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+import shutil
+import signal
+from pathlib import Path
+
+from hybridslam.errors import ConfigError
+
+from . import outputs
+
+__all__ = ["FINISHED", "MARKER", "Interrupted", "RunFolder", "install_signal_handlers",
+           "read_status", "remove_unstarted", "signal_of"]
+
+MARKER = "run_status.json"
+FINISHED = ("complete", "incomplete")
+# what marks a folder as holding a run
+_RUN_FILES = ("metrics.json", "episode.npz", MARKER)
+# Hydra's files in a run folder (its config copies and the job log), kept by overwrite
+_HYDRA = (".hydra",)
+
+
+class Interrupted(BaseException):  # noqa: N818 - like KeyboardInterrupt, not an error
+    """SIGTERM (or SIGINT) arrived; ``signum`` is the signal."""
+
+    def __init__(self, signum: int):
+        super().__init__(signal.Signals(signum).name)
+        self.signum = int(signum)
+
+
+def _raise(signum, frame):
+    raise Interrupted(signum)
+
+
+def install_signal_handlers() -> None:
+    """SIGTERM raises :class:`Interrupted` in the main thread (SIGINT keeps raising
+    ``KeyboardInterrupt``), so that ``finally`` blocks run and markers are written."""
+    signal.signal(signal.SIGTERM, _raise)
+
+
+def signal_of(err: BaseException) -> int:
+    """The signal number a KeyboardInterrupt / :class:`Interrupted` stands for."""
+    return err.signum if isinstance(err, Interrupted) else int(signal.SIGINT)
+
+
+def read_status(folder: str | Path) -> dict | None:
+    """The folder's ``run_status.json`` as a dict, or None (absent or unreadable)."""
+    path = Path(folder) / MARKER
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    return data if isinstance(data, dict) else None
+
+
+def _holds_run(folder: Path) -> bool:
+    return any((folder / name).exists() for name in _RUN_FILES)
+
+
+def _only_hydra(folder: Path) -> bool:
+    return all(p.name in _HYDRA or p.suffix == ".log" for p in folder.iterdir())
+
+
+def remove_unstarted(folder: str | Path) -> None:
+    """Remove ``folder`` if it holds nothing but Hydra's files (a run that never started)."""
+    folder = Path(folder)
+    if folder.is_dir() and _only_hydra(folder):
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+class RunFolder:
+    """The output folder of one run (see the module docstring).
+
+    Parameters
+    ----------
+    path : the folder (created if missing)
+    overwrite : remove an earlier run's files first instead of refusing
+    resume : skip the run if the folder holds a finished one (:attr:`skip`)
+    keep : files that must survive ``overwrite`` (the episode a replay reads from this folder)
+    """
+
+    def __init__(self, path, overwrite: bool = False, resume: bool = False, keep=()):
+        self.path = Path(path)
+        self.skip = False
+        self.started = False
+        existed = self.path.is_dir()
+        self._made = not existed or _only_hydra(self.path)
+        if existed and _holds_run(self.path):
+            status = (read_status(self.path) or {}).get("status")
+            if resume and status in FINISHED and (self.path / "metrics.json").is_file():
+                self.skip = True
+                return
+            if not (overwrite or resume):
+                raise ConfigError(
+                    f"output folder '{self.path}' already holds a run (status "
+                    f"{status or 'unknown'}); pass overwrite=true to replace it, or "
+                    "resume=true to skip finished runs of a sweep")
+            self._clear(keep)
+        self.path.mkdir(parents=True, exist_ok=True)
+
+    def _clear(self, keep) -> None:
+        kept = {Path(k).resolve() for k in keep}
+        for p in self.path.iterdir():
+            if p.name in _HYDRA or p.suffix == ".log" or p.resolve() in kept:
+                continue
+            if p.is_dir() and not p.is_symlink():
+                shutil.rmtree(p)
+            else:
+                p.unlink()
+
+    def mark(self, status: str, **info) -> None:
+        """Write ``run_status.json`` atomically."""
+        text = json.dumps({"status": status, **info}, indent=2) + "\n"
+        outputs.write_atomic(self.path / MARKER, lambda fh: fh.write(text))
+
+    def start(self) -> None:
+        """The work begins: from here on a failure leaves the folder, marked."""
+        self.started = True
+        self.mark("running")
+
+    def abandon(self) -> None:
+        """The run never started: remove the folder if this run made it (or only Hydra's
+        files were in it)."""
+        if self._made and self.path.is_dir() and _only_hydra(self.path):
+            shutil.rmtree(self.path, ignore_errors=True)
+
+    @contextlib.contextmanager
+    def guard(self):
+        """Mark the folder ``interrupted`` / ``failed`` when the body raises, or remove it
+        when the work had not started yet."""
+        try:
+            yield self
+        except (KeyboardInterrupt, Interrupted) as err:
+            if self.started:
+                self.mark("interrupted", signal=signal.Signals(signal_of(err)).name)
+            else:
+                self.abandon()
+            raise
+        except BaseException as err:
+            if self.started:
+                self.mark("failed", error=" ".join(str(err).split())[:500])
+            else:
+                self.abandon()
+            raise
