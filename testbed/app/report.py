@@ -27,7 +27,7 @@ import numpy as np
 from hybridslam.errors import HybridSlamError
 from hybridslam.stats import summarize
 
-from . import outputs
+from . import outputs, sweep_status
 
 DEFAULT_METRICS = ("rmse_pose_m", "rmse_landmarks_m", "rmse_pose_aligned_m",
                    "rmse_landmarks_aligned_m")
@@ -48,6 +48,8 @@ def load_runs(folder: Path) -> list[dict]:
             m = json.loads(path.read_text())
         except (OSError, json.JSONDecodeError) as err:
             raise ReportError(f"'{path}' is not readable JSON: {err}") from err
+        sweep_status.validate_metrics(path, m, (*DEFAULT_METRICS, "nees_pose_median",
+                                                "filter_us_per_step"))
         missing = [k for k in ("variant", "seed", "particles") if k not in m]
         if missing:
             raise ReportError(f"'{path}' lacks the key(s) {', '.join(missing)}")
@@ -149,18 +151,37 @@ def main(argv=None) -> int:
     parser.add_argument("--metric", action="append", dest="metrics",
                         help=f"metric key (repeatable; default {', '.join(DEFAULT_METRICS)})")
     parser.add_argument("--out", type=Path, help="also write the table to this markdown file")
+    parser.add_argument("--strict", action="store_true",
+                        help="exit 1 when a job of the sweep is missing, failed, killed or "
+                             "incomplete")
     args = parser.parse_args(argv)
     try:
-        groups = group_runs(load_runs(args.folder))
-        result = compare(groups, args.baseline, tuple(args.metrics or DEFAULT_METRICS))
-        text = markdown(result, args.baseline)
+        # what did not finish comes first (testbed.app.sweep_status), then the tables
+        problems = sweep_status.problem_lines(sweep_status.sweep_jobs(args.folder))
+        runs, left = sweep_status.usable(load_runs(args.folder))
+        if left:
+            problems.append(f"left out of the means ({len(left)} run(s) not complete):")
+            problems += [f"  {m['path']}: {m.get('status')} "
+                         f"{'; '.join(m.get('incomplete_reasons') or [])}" for m in left]
+        if problems:
+            sys.stdout.write("\n".join(problems) + "\n\n")
+        if not runs:
+            raise ReportError(f"no complete run below '{args.folder}'")
+        conditions = sweep_status.by_condition(runs)
+        parts = []
+        for label, subset in conditions.items():
+            result = compare(group_runs(subset), args.baseline,
+                             tuple(args.metrics or DEFAULT_METRICS))
+            head = f"## {label}\n\n" if len(conditions) > 1 else ""
+            parts.append(head + markdown(result, args.baseline))
+        text = "\n".join(parts)
         if args.out is not None:
             outputs.write_atomic(args.out, lambda fh: fh.write(text))
     except HybridSlamError as err:
         print(f"hybridslam-report: {' '.join(str(err).split())}", file=sys.stderr)
         return 2
     sys.stdout.write(text)
-    return 0
+    return 1 if args.strict and problems else 0
 
 
 if __name__ == "__main__":
