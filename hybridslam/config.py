@@ -28,9 +28,10 @@ __all__ = ["ASSOCIATIONS", "FilterConfig", "INITIAL_POSE_STD", "MAP_ESTIMATES", 
            "check_initial_pose_std"]
 
 #: [m, m, rad] the default standard deviations of every estimator's initial pose belief: small
-#: against any map (1 cm, 0.01 rad), large enough that the first pose covariances have full
-#: rank, so that the NEES of the first steps measures the estimate, not a zero covariance
-INITIAL_POSE_STD = (0.0, 0.0, 0.0)
+#: against any map (1 mm, 1 mrad: a heading prior much looser lets a SLAM solution turn as a
+#: whole), large enough that the first pose covariances have full rank, so that the NEES of
+#: the first steps measures the estimate, not a zero covariance (docs/metrics.md)
+INITIAL_POSE_STD = (0.001, 0.001, 0.001)
 
 
 def check_initial_pose_std(owner: str, value) -> tuple:

@@ -41,6 +41,10 @@ __all__ = [
 # Eigenvalues of a covariance below this fraction of its largest are floored (see pose_nees).
 _EIG_FLOOR_REL = 1e-12
 _EIG_FLOOR_ABS = 1e-300
+# A covariance whose largest eigenvalue is below this (a standard deviation of 1e-12 m or rad)
+# claims no uncertainty at all (a one-particle filter, a collapsed particle set): its NEES is
+# undefined (NaN), never the 1e299 that flooring a zero matrix gives.
+_DEGENERATE = 1e-24
 
 
 def _points(name, xy, cols=2):
@@ -306,7 +310,8 @@ def alignment_metrics(est_pose, true_pose, est_ids, est_xy, true_ids, true_xy) -
 
 # --- consistency ----------------------------------------------------------------------------
 def _nees(err, cov):
-    """Batched ``e^T P^-1 e`` with eigenvalues of P floored; rows with non-finite input -> NaN."""
+    """Batched ``e^T P^-1 e`` with eigenvalues of P floored; rows with non-finite input or a
+    degenerate (zero) covariance -> NaN."""
     out = np.full(err.shape[0], np.nan)
     ok = np.all(np.isfinite(err), axis=1) & np.all(np.isfinite(cov), axis=(1, 2))
     if not ok.any():
@@ -316,7 +321,8 @@ def _nees(err, cov):
     floor = np.maximum(_EIG_FLOOR_REL * vals[:, -1:], _EIG_FLOOR_ABS)
     proj = np.einsum("kij,ki->kj", vecs, err[ok])
     with np.errstate(over="ignore"):
-        out[ok] = np.sum(proj**2 / np.maximum(vals, floor), axis=1)
+        nees = np.sum(proj**2 / np.maximum(vals, floor), axis=1)
+    out[ok] = np.where(vals[:, -1] >= _DEGENERATE, nees, np.nan)
     return out
 
 
@@ -329,7 +335,9 @@ def pose_nees(est_pose, est_cov, true_pose) -> np.ndarray:
     eigenvalue floored at ``1e-12`` times the largest (and at 1e-300). For a well-conditioned
     covariance that is the exact inverse; for a singular one an error along a direction of
     claimed zero variance gives a huge NEES (an overconfident filter is flagged) where a
-    pseudo-inverse would silently ignore it. Rows with a non-finite input give NaN.
+    pseudo-inverse would silently ignore it. Rows with a non-finite input give NaN, and so do
+    rows whose covariance is degenerate, its largest eigenvalue below 1e-24 (a one-particle
+    filter, a collapsed particle set: no covariance at all, so NEES is undefined).
 
     Parameters
     ----------

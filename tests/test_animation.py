@@ -79,7 +79,8 @@ def test_animation_has_the_expected_frames_and_size(simple_run):
 def test_first_frame_shows_the_particle_cloud_at_the_start_pose(simple_run, tmp_path):
     scene = load_scene(simple_run)
     start = load_episode(simple_run / "episode.npz").initial_pose
-    np.testing.assert_allclose(scene.snapshots["poses"][0], np.tile(start, (30, 1)))
+    # sampled from the initial belief N(start, (1 mm, 1 mm, 1 mrad)^2): within 6 sigma
+    np.testing.assert_allclose(scene.snapshots["poses"][0], np.tile(start, (30, 1)), atol=6e-3)
     # the same layout rendered again gives the world -> pixel map of the app's frames
     opts = AnimationOptions(fps=FPS, duration_s=DURATION_S, dpi=DPI, format="gif")
     rendered = render_animation(tmp_path / "again", scene, opts)

@@ -109,7 +109,8 @@ def test_load_mrclam_defaults_are_the_options_dataclass():
     opts = MrclamOptions()
     window = [f.name for f in dataclasses.fields(MrclamOptions)
               if f.name not in ("path", "dataset", "robot")]
-    assert window == [p for p in params if p not in ("dataset_dir", "robot")]
+    # invalid_readings is the app's policy (a top-level key), not an option of the dataset
+    assert window == [p for p in params if p not in ("dataset_dir", "robot", "invalid_readings")]
     for name in window:
         assert params[name].default == getattr(opts, name), name
 

@@ -446,6 +446,8 @@ def _nees_runs(proposal, m, runs, steps, n_landmarks, **cfg):
         rng = np.random.default_rng(1000 + r)
         lm, wp = square_world(n_landmarks, 80, rng)
         ep = simulate_episode(lm, wp, rng, loops=1).window(0, steps)
+        # the simulated truth starts exactly at initial_pose: the consistent prior is a point
+        cfg = {"initial_pose_std": (0.0, 0.0, 0.0), **cfg}
         res = run_filter(ep, FilterConfig(proposal=proposal, particles=m, **cfg), seed=r)
         nees.append(pose_nees(res.pose_mean, res.pose_cov, ep.truth_pose))
     # skip the first second: a covariance built from a few steps of a 2-input motion model is

@@ -220,7 +220,8 @@ def test_zero_length_steps_in_an_episode(short_episode, proposal):
     dt = ep.control_dt.copy()
     dt[[0, 1, 50, 51, 52]] = 0.0
     ep = Episode(**{**ep.arrays(), "control_dt": dt, "control_t": np.cumsum(dt)})
-    r = _run(ep, proposal=proposal, particles=20)
+    # a known start (initial_pose_std 0): zero-length first steps leave the pose exactly there
+    r = _run(ep, proposal=proposal, particles=20, initial_pose_std=(0, 0, 0))
     assert np.all(np.isfinite(r.pose_mean)) and np.all(np.isfinite(r.pose_cov))
     np.testing.assert_allclose(r.pose_mean[0], ep.initial_pose, atol=1e-12)
     steps = set(ep.obs_step.tolist())

@@ -38,7 +38,9 @@ def test_block_covariance_equals_the_step_recursion():
 
 
 def test_fastslam1_tracks_the_motion_prior_for_stages():
-    cfg = filter_config_from_mapping({"particles": 5, "stages": [{"kind": "ga"}]})
+    # a known start (no initial spread), so that the prior is the recursion's from zero
+    cfg = filter_config_from_mapping({"particles": 5, "initial_pose_std": [0, 0, 0],
+                                      "stages": [{"kind": "ga"}]})
     filt = FastSLAM(cfg, np.zeros(3), ODO_COV, np.eye(2) * 0.01, np.random.default_rng(1))
     odometry = np.tile([2.0, 0.3], (12, 1))
     dt = np.full(12, 0.025)

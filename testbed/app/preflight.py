@@ -1,6 +1,6 @@
 """Checks of a run against the machine, before any simulation or filtering.
 
-:func:`check_memory`: a particle filter holds, per particle, its pose, weight and bookkeeping,
+:func:`require_memory`: a particle filter holds, per particle, its pose, weight and bookkeeping,
 and per particle and landmark slot a mean (2 floats), a covariance (4 floats) and flags; its
 landmark arrays double when they grow, and resampling copies them, so the peak is about
 ``M * (PER_PARTICLE + PER_SLOT * 2 N)`` bytes (``N`` the landmarks; unknown association keeps
@@ -15,7 +15,7 @@ import os
 
 from hybridslam.errors import ConfigError
 
-__all__ = ["PER_PARTICLE", "PER_SLOT", "available_memory", "check_memory", "filter_bytes"]
+__all__ = ["PER_PARTICLE", "PER_SLOT", "available_memory", "require_memory", "filter_bytes"]
 
 # bytes: poses, pose covariances, prior means, weights, ancestors and a (B, M) block's noise
 PER_PARTICLE = 400
@@ -50,7 +50,7 @@ def _gb(n: float) -> str:
     return f"{n / 1e9:.3g} GB"
 
 
-def check_memory(particles: int, landmarks: int, unknown: bool = False,
+def require_memory(particles: int, landmarks: int, unknown: bool = False,
                  available: int | None = None) -> None:
     """ConfigError naming ``variant.particles`` when the filter would not fit in memory."""
     need = filter_bytes(particles, landmarks, unknown)

@@ -36,7 +36,7 @@ from . import outputs, viz
 from .config import Settings, build_settings
 from .noise import assumed_noise
 from .paths import conf_dir
-from .preflight import check_memory
+from .preflight import require_memory
 from .progress import Bar, progress_enabled
 from .rundir import (
     Interrupted,
@@ -113,9 +113,9 @@ def _landmark_count(s: Settings, episode: Episode | None) -> int:
     return n if s.filter_config is None or s.filter_config.association == "known" else 4 * n
 
 
-def _check_memory(s: Settings, episode: Episode | None) -> None:
+def _require_memory(s: Settings, episode: Episode | None) -> None:
     if s.filter_config is not None:
-        check_memory(s.filter_config.particles, _landmark_count(s, episode),
+        require_memory(s.filter_config.particles, _landmark_count(s, episode),
                      s.filter_config.association == "unknown")
 
 
@@ -151,7 +151,7 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
         return outputs.read_metrics(out / "metrics.json")
     with folder.guard():
         if s.mode == "simulate":
-            _check_memory(s, None)
+            _require_memory(s, None)
             folder.start()
         return _run(s, out, folder, t_start)
 
@@ -163,7 +163,7 @@ def _run(s: Settings, out: Path, folder: RunFolder, t_start: float) -> dict:
     src = SOURCES[s.mode](s, [snap] if snap else [])
     episode, result = src.episode, src.result
     if not folder.started:  # a recording was loaded: check it fits before filtering
-        _check_memory(s, episode)
+        _require_memory(s, episode)
         folder.start()
     _write_episode(episode, out, s.episode)
 
