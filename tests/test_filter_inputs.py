@@ -166,3 +166,21 @@ def test_run_filter_on_a_bridged_episode_is_finite(tmp_path):
     ep = _bridged_episode(tmp_path)
     res = run_filter(ep, FilterConfig(particles=8), seed=0)
     assert np.all(np.isfinite(res.pose_mean))
+
+
+def test_dataset_loader_applies_the_invalid_readings_policy(tmp_path):
+    from hybridslam.datasets.victoria_park import load_victoria_park
+    from hybridslam.readings import InvalidReadingError
+
+    path = tmp_path / "vp.txt"
+    path.write_text("LANDMARK 0 9 3.0 4.0 0.4 0 0.4\n"
+                    "ODOMETRY 0 1 1.0 0.0 0.1 0.0001 0 0 4e-06 0 4e-06\n"
+                    "ODOMETRY 1 2 1e5 0.0 0.0 0.0001 0 0 4e-06 0 4e-06\n"  # beyond 1e3 m/s
+                    "LANDMARK 2 9 1.0 -1.0 0.4 0 0.4\n"
+                    "ODOMETRY 2 3 1.0 0.0 0.1 0.0001 0 0 4e-06 0 4e-06\n")
+    with pytest.raises(InvalidReadingError, match="odometry"):
+        load_victoria_park(path)
+    ep = load_victoria_park(path, invalid_readings="drop")
+    assert ep.meta["invalid_readings"]["odometry_bridged"] == 1
+    assert episode_cov_scale(ep).max() == 2.0
+    assert np.all(np.abs(ep.odometry[:, 0]) < 10)

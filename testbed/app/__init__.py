@@ -10,7 +10,12 @@
 - :mod:`testbed.app.progress`   -- the tqdm bar
 - :mod:`testbed.app.defaults`   -- the defaults table of docs/app.md, generated
 - :mod:`testbed.app.outputs`    -- atomic writers of metrics, CSV, TUM
+- :mod:`testbed.app.preflight`  -- the memory a particle filter needs, against the machine
+- :mod:`testbed.app.rundir`     -- a run's folder: refuse / overwrite / resume, ``run_status.json``,
+  signals
 - :mod:`testbed.app.plots`      -- map and error figures (``plots_weights``: GA/PSO weights)
 - :mod:`testbed.app.report`     -- ``hybridslam-report``: the paired sweep table
+- :mod:`testbed.app.sweep_status` -- a sweep's jobs from ``multirun.yaml``: missing, failed,
+  interrupted, incomplete; metrics validation; runs split by world and noise
 - :mod:`testbed.app.world_cli`  -- ``hybridslam-world``: render a world, write a random one
 """
