@@ -101,7 +101,7 @@ def report(folders, out: Path, baseline: str = "fastslam1", metrics=DEFAULT_METR
            figures: bool = True) -> tuple[JobStatus, str, list[dict]]:
     """Read, compare, write; returns ``(job status, markdown text, csv rows)``."""
     status = job_status(folders)
-    groups = build_groups(load_runs(folders))
+    groups = build_groups(load_runs(folders, status))
     rows_by_group, figs, all_rows = {}, {}, []
     for g in groups:
         base = choose_baseline(g, baseline)
@@ -131,7 +131,8 @@ def main(argv=None) -> int:
                         "the first SWEEP_DIR)")
     parser.add_argument("--no-figures", action="store_true", help="tables only")
     parser.add_argument("--strict", action="store_true",
-                        help="exit 1 when a job of the sweep is missing or failed")
+                        help="exit 1 when a job of the sweep is missing, failed, interrupted "
+                             "or incomplete")
     args = parser.parse_args(argv)
     try:
         status, text, _ = report(args.folders, args.out or args.folders[0], args.baseline,

@@ -79,8 +79,10 @@ def _overrides(folder: Path) -> list:
     return [str(o) for o in out]
 
 
-def load_runs(folders) -> list[Run]:
-    """Every ``metrics.json`` below each of ``folders``, checked (see the module docstring)."""
+def load_runs(folders, status: JobStatus | None = None) -> list[Run]:
+    """Every ``metrics.json`` below each of ``folders``, checked (see the module docstring),
+    whose ``status`` is ``complete`` (or unset: older runs); the others are recorded in
+    ``status.incomplete`` and left out."""
     runs = []
     for folder in folders:
         folder = Path(folder)
@@ -91,7 +93,13 @@ def load_runs(folders) -> list[Run]:
                 m = json.loads(path.read_text())
             except (OSError, json.JSONDecodeError) as err:
                 raise ReportError(f"'{path}' is not readable JSON: {err}") from err
-            runs.append(Run(path, _metrics_of(path, m), _overrides(path.parent)))
+            m = _metrics_of(path, m)
+            if m.get("status", "complete") != "complete":
+                if status is not None:
+                    status.incomplete.append((path, m["status"],
+                                              list(m.get("incomplete_reasons") or [])))
+                continue
+            runs.append(Run(path, m, _overrides(path.parent)))
     if not runs:
         raise ReportError("no metrics.json below " + ", ".join(f"'{f}'" for f in folders)
                           + ": is it a hybridslam-run output?")
@@ -108,27 +116,48 @@ class JobStatus:
     failed: list = field(default_factory=list)
     missing: list = field(default_factory=list)
     unchecked: list = field(default_factory=list)
+    # runs with metrics whose status is not "complete" (timed out, in contact): (path, status,
+    # reasons); they are left out of every mean
+    incomplete: list = field(default_factory=list)
 
     @property
     def complete(self) -> bool:
-        return not self.failed and not self.missing
+        return not self.failed and not self.missing and not self.incomplete
 
     def line(self) -> str:
         """The report's first line."""
         if not self.expected and self.unchecked:
             return ("jobs: UNCHECKED: no multirun.yaml in " + ", ".join(map(str, self.unchecked))
-                    + "; missing or failed jobs cannot be listed")
+                    + "; missing or failed jobs cannot be listed" + self._incomplete_text())
         bad = len(self.failed) + len(self.missing)
         if not bad:
             text = f"jobs: all {self.expected} jobs of the sweep(s) done"
         else:
-            items = [f"#{n} failed ({' '.join(o)})" for _, n, o in self.failed]
+            items = [f"#{n} {_ended(sweep / str(n))} ({' '.join(o)})"
+                     for sweep, n, o in self.failed]
             items += [f"#{n} missing ({' '.join(o)})" for _, n, o in self.missing]
             text = (f"jobs: INCOMPLETE: {bad} of {self.expected} jobs failed or missing: "
                     + "; ".join(items))
         if self.unchecked:
             text += " (unchecked, no multirun.yaml: " + ", ".join(map(str, self.unchecked)) + ")"
-        return text
+        return text + self._incomplete_text()
+
+    def _incomplete_text(self) -> str:
+        if not self.incomplete:
+            return ""
+        return (f"; {len(self.incomplete)} run(s) left out of the means as not complete: "
+                + "; ".join(f"{path.parent} {st} ({', '.join(why)})"
+                            for path, st, why in self.incomplete))
+
+
+def _ended(job: Path) -> str:
+    """How a job without metrics ended, from its ``run_status.json`` (testbed.app.rundir):
+    ``interrupted`` (SIGINT/SIGTERM), ``killed`` (still marked running), else ``failed``."""
+    try:
+        st = json.loads((job / "run_status.json").read_text()).get("status")
+    except (OSError, ValueError, AttributeError):
+        return "failed"
+    return {"interrupted": "interrupted", "running": "killed"}.get(st, "failed")
 
 
 def _expected_jobs(multirun: Path) -> list[list[str]]:
