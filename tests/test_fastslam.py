@@ -283,10 +283,11 @@ def test_resampled_particles_share_no_map_buffers(proposal):
     vals, counts = np.unique(p.ancestors, return_counts=True)
     i, j = np.flatnonzero(p.ancestors == vals[np.argmax(counts)])[:2]
     before = p.means[j].copy(), p.covs[j].copy(), p.known[j].copy()
+    mine = p.means[i].copy()
     n = p.capacity
     p.scatter(np.full(n, i), np.arange(n), p.means[i] + 100.0, p.covs[i] * 3.0)
     p.forget(np.full(n, i), np.arange(n))
-    assert not p.known[i].any() and np.all(p.means[i] == before[0] + 100.0)
+    assert not p.known[i].any() and np.all(p.means[i] == mine + 100.0)
     np.testing.assert_array_equal(p.means[j], before[0])
     np.testing.assert_array_equal(p.covs[j], before[1])
     np.testing.assert_array_equal(p.known[j], before[2])

@@ -150,7 +150,8 @@ def test_sweeps_on_different_noise_are_never_paired(base_sweep):
 @pytest.mark.sim
 def test_failed_and_missing_jobs_are_listed_on_the_first_line(base_sweep, tmp_path):
     tmp, _ = base_sweep
-    # a real failure: the second job's threshold is out of range; the sweep stops there
+    # a real failure: the second job's threshold is out of range; the sweep stops there (the
+    # job is refused before any work and leaves no folder: it is missing, as is the third)
     proc = sweep(tmp_path / "bad", tmp / "cache", "variant=fastslam1",
                  "variant.resample_threshold=0.5,7,0.6", "seed=0", check=False)
     assert proc.returncode != 0
@@ -158,7 +159,7 @@ def test_failed_and_missing_jobs_are_listed_on_the_first_line(base_sweep, tmp_pa
     assert out.returncode == 1, out.stderr
     first = out.stdout.splitlines()[0]
     assert first.startswith("jobs: INCOMPLETE: 2 of 3 jobs failed or missing")
-    assert "#1 failed" in first and "resample_threshold=7" in first
+    assert "#1 missing" in first and "resample_threshold=7" in first
     assert "#2 missing" in first and "resample_threshold=0.6" in first
     # a killed job (folder left without metrics.json) and a job never started (no folder)
     copy = tmp_path / "copy"
