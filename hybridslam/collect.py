@@ -236,8 +236,10 @@ class StageWeights(Collector):
 
 
 def default_collectors(config) -> list:
-    """The collectors every particle-filter run has, in this order."""
-    return [PoseTrack(), EpochStats(), MoveRates(), StageWeights.for_config(config)]
+    """The collectors every particle-filter run has, in this order, then those its stages
+    add (a stage's ``collectors()``, e.g. a resample-move's statistics)."""
+    extra = [c for s in config.stages for c in (getattr(s, "collectors", list)())]
+    return [PoseTrack(), EpochStats(), MoveRates(), StageWeights.for_config(config)] + extra
 
 
 def check_names(collectors) -> None:

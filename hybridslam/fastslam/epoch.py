@@ -129,6 +129,9 @@ class EpochRecord:
 
     stages: list[StageCall] = field(default_factory=list)
     moves: list[MoveEvent] = field(default_factory=list)
+    # (M,) the resampling parents of this epoch's particles, None if it did not resample
+    # (a fixed-lag move and a genealogy collector follow the particles through it)
+    parents: np.ndarray | None = None
 
     def stage_started(self, label: str, log_weights) -> None:
         self.stages.append(StageCall(label, _shifted(log_weights)))
@@ -180,5 +183,6 @@ class EpochContext:
         """Continue with the particles ``idx`` (M,): copies of their arrays and snapshot."""
         self.particles = self.particles.take(idx)
         self.epoch = self.epoch.take(idx)
+        self.record.parents = np.asarray(idx)
         self.resampled = True
         self._motion_prior = None

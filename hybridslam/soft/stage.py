@@ -39,6 +39,10 @@ class Stage:
     def record_weights(self) -> bool:
         return self.options.record_weights
 
+    def collectors(self) -> list:
+        """Collectors (:mod:`hybridslam.collect`) this stage adds to every run; none here."""
+        return []
+
     def centres(self, ctx):
         """``(centres (M, 3), mask (M,) bool)`` of the particles to move, or None."""
         raise NotImplementedError

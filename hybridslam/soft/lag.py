@@ -1,0 +1,242 @@
+"""The fixed-lag history a resample-move needs, and the block target it serves.
+
+Epochs are observation times, ``x_k`` the particle's pose at epoch ``k``, ``L`` the lag. At epoch
+``t`` particle ``i``'s *block* is ``b = x_{t-L+1..t}``; the move leaves invariant
+
+    pi_i(b) = prod_{k in lag} p(x_k | x_{k-1}, u_k) p(z_k | x_{0:k}, z_{1:k-1})
+
+conditional on ``x_{0:t-L}`` (the *anchor* ``x_{t-L}`` and everything before it) and the map the
+particle held after epoch ``t-L``. Both factors come from what the filter already computes:
+
+- motion: the Gaussian epoch prior ``N(x_{k-1} (+) T_k, R(th_{k-1}) C_k R(th_{k-1})^T)``.
+  The unicycle's noise-free propagation and its linearised covariance
+  (:func:`~hybridslam.models.motion.block_pose_cov`) are SE(2)-equivariant, so the epoch's
+  odometry enters only through the relative motion ``T_k`` (3,) and the covariance ``C_k`` in the
+  frame of ``x_{k-1}``, both read off the epoch's snapshot once (``(+)`` is pose composition,
+  ``R`` rotates the x, y block). Like the corrected GA/PSO moves, the target uses this
+  linearised prior where FastSLAM 1.0 sampled by per-step nonlinear propagation.
+- likelihood: the predictive likelihoods of re-running the particle's landmark EKFs
+  (:func:`~hybridslam.landmarks.ekf_update`) over the lag from the pre-lag map.
+
+The pre-lag map of a landmark the lag observes is its state in the snapshot of the first lag
+epoch that observes it, so the map history is the last ``L`` :class:`~hybridslam.fastslam.epoch.
+Epoch` snapshots (the observed landmarks only, never whole maps), carried through resampling
+with ``Epoch.take``. Blocks are parametrised by *innovations* ``d_k = x_k - x_{k-1} (+) T_k``
+(global frame, heading wrapped): the map ``d -> b`` is triangular with identity diagonal, so
+densities in ``d`` are densities in ``b``. An epoch without motion (``C_k = 0``, e.g. an epoch
+split off at the same step) ties ``x_k = x_{k-1} (+) T_k``: its innovation is 0.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+
+import numpy as np
+
+from ..angles import wrap_angle
+from ..errors import ConfigError
+from ..fastslam.epoch import commit
+from ..landmarks import ekf_update
+from .posegauss import LOG_2PI
+
+# an epoch prior with less spread than this [m^2 rad^2 m^2] ties the pose to its predecessor
+_TIED_DET = 1e-24
+
+
+def compose(a, t):
+    """``a (+) t`` (..., 3): the pose ``t`` given in the frame of ``a``, in the world frame."""
+    c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
+    out = np.empty(np.broadcast_shapes(a.shape, np.shape(t)))
+    out[..., 0] = a[..., 0] + c * t[..., 0] - s * t[..., 1]
+    out[..., 1] = a[..., 1] + s * t[..., 0] + c * t[..., 1]
+    out[..., 2] = wrap_angle(a[..., 2] + t[..., 2])
+    return out
+
+
+def between(a, b):
+    """``t`` with ``a (+) t = b`` (..., 3)."""
+    c, s = np.cos(a[..., 2]), np.sin(a[..., 2])
+    dx, dy = b[..., 0] - a[..., 0], b[..., 1] - a[..., 1]
+    return np.stack([c * dx + s * dy, -s * dx + c * dy, wrap_angle(b[..., 2] - a[..., 2])], -1)
+
+
+def rotation3(theta):
+    """(..., 3, 3) rotation of the x, y block by ``theta`` (heading row and column identity)."""
+    c, s = np.cos(theta), np.sin(theta)
+    R = np.zeros(np.shape(theta) + (3, 3))
+    R[..., 0, 0], R[..., 0, 1], R[..., 1, 0], R[..., 1, 1] = c, -s, s, c
+    R[..., 2, 2] = 1.0
+    return R
+
+
+class BlockTarget:
+    """``log pi_i`` of blocks of innovations, for every particle at once.
+
+    Parameters
+    ----------
+    anchor : (M, 3) ``x_{t-L}`` [m, m, rad]
+    epochs : L :class:`~hybridslam.fastslam.epoch.Epoch` snapshots of the lag, oldest first,
+        known association (every particle's slots equal)
+    T : (L, 3) relative motion of each lag epoch; C : (L, 3, 3) its covariance in the frame of
+        the pose before it
+    observation_cov : (2, 2) [m^2, rad^2]
+    """
+
+    def __init__(self, anchor, epochs, T, C, observation_cov):
+        self.anchor = np.asarray(anchor, dtype=float)
+        self.epochs = list(epochs)
+        self.T, self.C = np.asarray(T, float), np.asarray(C, float)
+        self.R = np.asarray(observation_cov, float)
+        self.lag = len(self.epochs)
+        self.free = np.linalg.det(self.C) > _TIED_DET  # (L,)
+        C = np.where(self.free[:, None, None], self.C, np.eye(3))
+        self.C_inv = np.linalg.inv(C)
+        self.C_chol = np.linalg.cholesky(C)
+        self._const = np.where(self.free, -0.5 * (np.linalg.slogdet(C)[1] + 3 * LOG_2PI), 0.0)
+        # the lag's landmarks: slots (U,), where each epoch's observations sit in them, and the
+        # pre-lag state of each from the snapshot of its first lag epoch
+        slots = [e.slots[0] for e in self.epochs]
+        self.slots, first = np.unique(np.concatenate(slots), return_index=True)
+        self.loc = [np.searchsorted(self.slots, s) for s in slots]
+        ends = np.cumsum([len(s) for s in slots])
+        k_of = np.searchsorted(ends, first, side="right")
+        j_of = first - np.concatenate([[0], ends[:-1]])[k_of]
+        M, U = self.anchor.shape[0], len(self.slots)
+        self.mu0 = np.empty((M, U, 2))
+        self.S0 = np.empty((M, U, 2, 2))
+        self.known0 = np.empty((M, U), dtype=bool)
+        for u in range(U):  # a loop over the lag's landmarks, every particle at once
+            e = self.epochs[k_of[u]]
+            self.mu0[:, u], self.S0[:, u] = e.mu[:, j_of[u]], e.S[:, j_of[u]]
+            self.known0[:, u] = e.known[:, j_of[u]]
+
+    # --- innovations and poses --------------------------------------------------------------
+    def poses(self, d, pid):
+        """Block poses (n, L, 3) of innovations ``d`` (n, L, 3) for particles ``pid`` (n,)."""
+        out = np.empty_like(d)
+        prev = self.anchor[pid]
+        for k in range(self.lag):
+            out[:, k] = compose(prev, self.T[k])
+            out[:, k, :2] += d[:, k, :2]
+            out[:, k, 2] = wrap_angle(out[:, k, 2] + d[:, k, 2])
+            prev = out[:, k]
+        return out
+
+    def innovations(self, block, pid):
+        """Innovations (n, L, 3) of block poses (n, L, 3) of particles ``pid``."""
+        prev = np.concatenate([self.anchor[pid][:, None], block[:, :-1]], axis=1)
+        d = block - compose(prev, self.T)
+        d[..., 2] = wrap_angle(d[..., 2])
+        return np.where(self.free[:, None], d, 0.0)
+
+    def reference_chol(self, pid):
+        """(n, L, 3, 3) square roots of the motion covariance along the noise-free chain from
+        the anchor: they depend on the anchor only, never on a particle's block."""
+        theta = self.anchor[pid][:, 2:3] + np.concatenate(
+            [[0.0], np.cumsum(self.T[:-1, 2])])[None]
+        return rotation3(theta) @ self.C_chol
+
+    # --- the target -------------------------------------------------------------------------
+    def log_motion(self, d, block, pid):
+        """``sum_k log p(x_k | x_{k-1})`` (n,) of innovations ``d`` and their poses."""
+        prev_theta = np.concatenate([self.anchor[pid][:, None, 2], block[:, :-1, 2]], axis=1)
+        c, s = np.cos(prev_theta), np.sin(prev_theta)
+        loc = np.stack([c * d[..., 0] + s * d[..., 1], -s * d[..., 0] + c * d[..., 1],
+                        d[..., 2]], -1)  # (n, L, 3) in the frame of x_{k-1}
+        maha = np.einsum("nki,kij,nkj->nk", loc, self.C_inv, loc)
+        return np.sum(np.where(self.free, self._const - 0.5 * maha, 0.0), axis=1)
+
+    def rerun(self, block, pid, keep=False):
+        """Re-run the landmark EKFs of particles ``pid`` (n,) over the lag at poses ``block``
+        (n, L, 3). Returns the log likelihood (n,) and, with ``keep``, the snapshots
+        ``[(mu (n, J_k, 2), S, known)]`` of each lag epoch before its update."""
+        mu, S, known = self.mu0[pid], self.S0[pid], self.known0[pid]
+        ll = np.zeros(len(pid))
+        snaps = []
+        for k, e in enumerate(self.epochs):
+            loc = self.loc[k]
+            if keep:
+                snaps.append((mu[:, loc].copy(), S[:, loc].copy(), known[:, loc].copy()))
+            lk, mu[:, loc], S[:, loc] = ekf_update(block[:, k], e.z, mu[:, loc], S[:, loc],
+                                                   known[:, loc], self.R)
+            known[:, loc] = True
+            ll += lk
+        return ll, snaps
+
+    def log_pi(self, d, pid):
+        """``log pi`` (n,) of innovations ``d`` (n, L, 3) of particles ``pid`` (n,)."""
+        block = self.poses(d, pid)
+        return self.log_motion(d, block, pid) + self.rerun(block, pid)[0]
+
+
+class LagHistory:
+    """The last ``lag`` epochs of a run (module docstring), kept by a stage placed after
+    resampling: :meth:`advance` once per epoch, :meth:`target` for a move, :meth:`write` to
+    commit moved blocks (poses, snapshots and the particles' maps)."""
+
+    def __init__(self, lag: int):
+        self.lag = int(lag)
+        self.poses = deque(maxlen=lag + 1)  # (M, 3) after each epoch, oldest is the anchor
+        self.epochs = deque(maxlen=lag)  # Epoch snapshots of the epochs after the anchor
+        self.motion = deque(maxlen=lag)  # (T (3,), C (3, 3)) of those epochs
+        self.parents = deque(maxlen=lag)  # (M,) resampling parents of those epochs
+
+    @property
+    def length(self) -> int:
+        """The usable lag now: ``min(lag, epochs seen - 1)``."""
+        return len(self.epochs)
+
+    def advance(self, ctx) -> None:
+        """Record epoch ``t`` from the context of a stage after resampling."""
+        e = ctx.epoch
+        if e.used is not None:
+            raise ConfigError("a resample-move stage needs association=known")
+        if not np.all(e.slots == e.slots[:1]):
+            raise ConfigError("a resample-move stage needs every particle's slots equal")
+        M = ctx.particles.size
+        parents = ctx.record.parents if ctx.resampled else None
+        if parents is not None:
+            self.poses = deque([x[parents] for x in self.poses], maxlen=self.lag + 1)
+            self.epochs = deque([s.take(parents) for s in self.epochs], maxlen=self.lag)
+        if self.poses:
+            prev = self.poses[-1]
+            T = between(prev[0], e.prior_mean[0])
+            Rt = rotation3(prev[0, 2])
+            C = Rt.T @ e.prior_cov[0] @ Rt
+            self.epochs.append(e.take(np.arange(M)))
+            self.motion.append((T, 0.5 * (C + C.T)))
+            self.parents.append(np.arange(M) if parents is None else np.asarray(parents))
+        self.poses.append(ctx.particles.poses.copy())
+
+    def lag_ancestors(self) -> np.ndarray:
+        """(M,) index, among the particles after the anchor epoch, of each particle's ancestor."""
+        anc = np.arange(self.poses[-1].shape[0])
+        for par in reversed(self.parents):
+            anc = par[anc]
+        return anc
+
+    def target(self, observation_cov) -> BlockTarget:
+        T = np.array([m[0] for m in self.motion])
+        C = np.array([m[1] for m in self.motion])
+        return BlockTarget(self.poses[0], self.epochs, T, C, observation_cov)
+
+    def block(self) -> np.ndarray:
+        """(M, L, 3) every particle's current block."""
+        return np.stack(list(self.poses)[1:], axis=1)
+
+    def write(self, ctx, target: BlockTarget, moved, d) -> None:
+        """Commit new innovations ``d`` (n, L, 3) of particles ``moved`` (n,): their lag poses,
+        the snapshots of the lag epochs, their landmark maps (re-updated through
+        :func:`~hybridslam.fastslam.epoch.commit` epoch by epoch) and current poses."""
+        if len(moved) == 0:
+            return
+        block = target.poses(d, moved)
+        _, snaps = target.rerun(block, moved, keep=True)
+        p = ctx.particles
+        mask = np.zeros(p.size, dtype=bool)
+        mask[moved] = True
+        for k, (e, (mu, S, known)) in enumerate(zip(self.epochs, snaps, strict=True)):
+            e.mu[moved], e.S[moved], e.known[moved] = mu, S, known
+            self.poses[k + 1][moved] = block[:, k]
+            p.poses[moved] = block[:, k]
+            commit(p, e, ctx.observation_cov, mask, reweight=False)
