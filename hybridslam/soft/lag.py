@@ -163,10 +163,13 @@ class BlockTarget:
             ll += lk
         return ll, snaps
 
-    def log_pi(self, d, pid):
-        """``log pi`` (n,) of innovations ``d`` (n, L, 3) of particles ``pid`` (n,)."""
+    def log_pi(self, d, pid, keep=False):
+        """``log pi`` (n,) of innovations ``d`` (n, L, 3) of particles ``pid`` (n,); with
+        ``keep`` also the re-run's snapshots (:meth:`rerun`)."""
         block = self.poses(d, pid)
-        return self.log_motion(d, block, pid) + self.rerun(block, pid)[0]
+        ll, snaps = self.rerun(block, pid, keep)
+        lp = self.log_motion(d, block, pid) + ll
+        return (lp, snaps) if keep else lp
 
 
 class LagHistory:
@@ -224,14 +227,16 @@ class LagHistory:
         """(M, L, 3) every particle's current block."""
         return np.stack(list(self.poses)[1:], axis=1)
 
-    def write(self, ctx, target: BlockTarget, moved, d) -> None:
+    def write(self, ctx, target: BlockTarget, moved, d, snaps=None) -> None:
         """Commit new innovations ``d`` (n, L, 3) of particles ``moved`` (n,): their lag poses,
-        the snapshots of the lag epochs, their landmark maps (re-updated through
-        :func:`~hybridslam.fastslam.epoch.commit` epoch by epoch) and current poses."""
+        the snapshots of the lag epochs (``snaps`` of their re-run, else re-run here), their
+        landmark maps (re-updated through :func:`~hybridslam.fastslam.epoch.commit` epoch by
+        epoch) and current poses."""
         if len(moved) == 0:
             return
         block = target.poses(d, moved)
-        _, snaps = target.rerun(block, moved, keep=True)
+        if snaps is None:
+            _, snaps = target.rerun(block, moved, keep=True)
         p = ctx.particles
         mask = np.zeros(p.size, dtype=bool)
         mask[moved] = True

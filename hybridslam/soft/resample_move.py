@@ -131,11 +131,16 @@ def propose(kind, target, d, pid, rng, opts, d_frozen, lineage):
     return d_new, log_q(target, d, centre, pid, s) - log_q(target, d_new, centre, pid, s)
 
 
-def move_step(kind, target, d, lp, log_w, pid, rng, opts, d_frozen, lineage):
+def move_step(kind, target, d, lp, log_w, pid, rng, opts, d_frozen, lineage, snaps=None):
     """One proposal for every particle ``pid``: returns ``(d, lp, log_w, changed (n,))``
-    (``log_w`` changes only with ``correction: importance``)."""
+    (``log_w`` changes only with ``correction: importance``). ``snaps``, the re-run snapshots
+    of the current blocks (:meth:`~hybridslam.soft.lag.BlockTarget.rerun`), are updated in
+    place where a particle changes."""
     d_new, dlq = propose(kind, target, d, pid, rng, opts, d_frozen, lineage)
-    lp_new = target.log_pi(d_new, pid)
+    if snaps is None:
+        lp_new = target.log_pi(d_new, pid)
+    else:
+        lp_new, snaps_new = target.log_pi(d_new, pid, keep=True)
     if opts.correction == "metropolis":
         take = metropolis_accept(lp_new - lp, dlq, rng)
     else:
@@ -143,6 +148,10 @@ def move_step(kind, target, d, lp, log_w, pid, rng, opts, d_frozen, lineage):
         take, log_w = choose_between(log_w, log_w_new, rng)
     d = np.where(take[:, None, None], d_new, d)
     lp = np.where(take, lp_new, lp)
+    if snaps is not None:
+        for old, new in zip(snaps, snaps_new, strict=True):
+            for a, b in zip(old, new, strict=True):
+                a[take] = b[take]
     return d, lp, log_w, take
 
 
@@ -216,14 +225,14 @@ class ResampleMoveStage(Stage):
         target = hist.target(ctx.observation_cov)
         pid = np.arange(p.size)
         d = target.innovations(hist.block(), pid)
-        lp = target.log_pi(d, pid)
+        lp, snaps = target.log_pi(d, pid, keep=True)
         d_frozen, lineage = d.copy(), block_labels(d)
         log_w = p.log_weights.copy()
         for _ in range(o.sweeps):
             for kind in o.proposals:
                 before = target.poses(d, pid)[:, -1]
                 d, lp, log_w, take = move_step(kind, target, d, lp, log_w, pid, ctx.rng, o,
-                                               d_frozen, lineage)
+                                               d_frozen, lineage, snaps)
                 acc = np.flatnonzero(take)
                 ctx.record.moved(o.label, acc, before[acc],
                                  target.poses(d[acc], acc)[:, -1], proposed=p.size)
@@ -232,7 +241,8 @@ class ResampleMoveStage(Stage):
         if o.correction == "importance":
             p.log_weights = log_w
         changed = np.flatnonzero(np.any(d != d_frozen, axis=(1, 2)))
-        hist.write(ctx, target, changed, d[changed])
+        hist.write(ctx, target, changed, d[changed],
+                   [tuple(a[changed] for a in snap) for snap in snaps])
 
 
 class ResampleMoveStats(Collector):

@@ -1,0 +1,24 @@
+# FastSLAM 1.0 with the fixed-lag resample-move (Gilks and Berzuini 2001; Beevers and Huang 2007),
+# the control of ga_pso_fastslam_rm without GA/PSO: after every resampling each particle's last
+# `lag` epoch poses take a random-walk step on their motion innovations, accepted by the exact
+# Metropolis-Hastings ratio (motion terms x predictive likelihoods of its landmark EKFs re-run over
+# the lag). Copies of one ancestor then diverge in path and map. docs/algorithms.md section 8.
+name: fastslam1_rm
+proposal: fastslam1
+particles: 100
+resampler: systematic
+resample_policy: ess
+resample_threshold: 0.75
+map_estimate: weighted
+association: known
+odometry_cov_scale: 1.0
+observation_cov_scale: 1.0
+stages:
+  - kind: "hybridslam.soft.resample_move:ResampleMoveStage"
+    label: rm
+    correction: metropolis
+    lag: 4
+    proposals: [walk]
+    sweeps: 1
+    walk_scale: 0.5
+    trigger: [resampled]

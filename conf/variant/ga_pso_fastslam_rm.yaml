@@ -1,0 +1,34 @@
+# The GA/PSO hybrid that keeps the posterior: fixed-lag resample-move whose independence
+# proposals are centred by a GA (uniform crossover of other particles' lag innovations, mutation,
+# the fittest child under the particle's own block posterior) refined by a PSO over the lag's
+# poses, followed by the random-walk step of fastslam1_rm; every draw accepted by the exact
+# Metropolis-Hastings ratio. A centre never uses the particle's own block (or a copy of it).
+# docs/algorithms.md section 8.
+name: ga_pso_fastslam_rm
+proposal: fastslam1
+particles: 100
+resampler: systematic
+resample_policy: ess
+resample_threshold: 0.75
+map_estimate: weighted
+association: known
+odometry_cov_scale: 1.0
+observation_cov_scale: 1.0
+stages:
+  - kind: "hybridslam.soft.resample_move:ResampleMoveStage"
+    label: rm
+    correction: metropolis
+    lag: 4
+    proposals: [ga_pso, walk]
+    sweeps: 1
+    walk_scale: 0.5
+    proposal_scale: 1.0
+    trigger: [resampled]
+    children: 4
+    mutation_rate: 0.5
+    mutation_scale: 0.5
+    iterations: 2
+    inertia: 0.7298
+    c1: 1.49618
+    c2: 1.49618
+    velocity_clamp: 1.0
