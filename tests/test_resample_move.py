@@ -203,6 +203,7 @@ def test_history_snapshots_and_maps_stay_consistent(episode):
     _, snaps = target.rerun(block, pid, keep=True)
     for e, (mu, S, known) in zip(hist.epochs, snaps, strict=True):
         np.testing.assert_allclose(e.mu[known], mu[known], atol=1e-9)
+        np.testing.assert_allclose(e.S[known], S[known], atol=1e-12)
         np.testing.assert_array_equal(e.known, known)
     assert stage.last["lag_distinct"] > 1 / 25
 

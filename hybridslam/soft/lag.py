@@ -34,6 +34,7 @@ from collections import deque
 import numpy as np
 
 from ..angles import wrap_angle
+from ..collect import Collector
 from ..errors import ConfigError
 from ..fastslam.epoch import commit
 from ..landmarks import ekf_update
@@ -245,3 +246,35 @@ class LagHistory:
             self.poses[k + 1][moved] = block[:, k]
             p.poses[moved] = block[:, k]
             commit(p, e, ctx.observation_cov, mask, reweight=False)
+
+
+class LagAncestors(Collector):
+    """Distinct ancestors ``lag`` epochs back, for any particle filter (path coalescence).
+
+    Follows the resampling parents of every epoch (``EpochRecord.parents``). ``result()``:
+    (E,) the share of the particles after epoch ``t-lag`` that have a descendant after epoch
+    ``t``; ``summary()``: ``lag{lag}_ancestors``, its mean over the epochs. Without moves this is
+    also the share of distinct poses ``lag`` epochs back; a resample-move stage reports those
+    after its moves (``{label}_lag_distinct``).
+    """
+
+    def __init__(self, lag: int = 4):
+        self.lag = int(lag)
+        self.name = f"lag{self.lag}_ancestors"
+        self._parents = deque(maxlen=self.lag)
+        self._share = []
+
+    def on_epoch(self, event):
+        m = event.particles.size
+        par = event.record.parents
+        self._parents.append(np.arange(m) if par is None else np.asarray(par))
+        anc = np.arange(m)
+        for p in reversed(self._parents):
+            anc = p[anc]
+        self._share.append(np.unique(anc).size / m)
+
+    def result(self):
+        return np.asarray(self._share)
+
+    def summary(self):
+        return {self.name: float(np.mean(self._share)) if self._share else 1.0}
