@@ -8,16 +8,21 @@ Kinematic webmap episodes (``hybridslam.synthetic`` with the landmarks and waypo
    ``ga_pso_fastslam_rm`` with the chosen constants. Chosen: lowest mean truth pose RMSE among
    the settings with median pose NEES <= 10 (truth only; the reference is for held-out seeds);
 2. **equal compute**: FastSLAM 1.0's particle count whose filter time matches each chosen
-   variant's (log-log interpolation of FastSLAM 1.0 times measured on three tuning seeds);
+   variant's: the variants and FastSLAM 1.0 at 200-3200 particles run interleaved on three
+   tuning seeds (so a shared machine's load hits all alike), then log-log interpolation;
 3. **held-out** seeds ``--heldout`` (default 100-129): truth RMSE (pose, landmarks), median pose
    NEES, distinct ancestors L epochs back, acceptance, and the distance to a posterior
    reference, FastSLAM 1.0 with ``--ref-particles`` (10 000) on the same episode
    (``rmse_pose_ref_m``: RMSE of the pose-mean tracks; ``rmse_landmarks_ref_m``: of the
    landmark means, by id). Paired Wilcoxon p-values against FastSLAM 1.0 at equal time.
 
-Progress goes to stderr, the markdown tables to stdout, every run's numbers to ``--out``::
+Progress goes to stderr, the markdown tables to stdout, every run's numbers to ``--out``.
+``--phase tune`` stops after tuning (writing ``--tuning-json``), ``--phase heldout`` starts
+from such a file; ``all`` does both::
 
-    python benchmarks/study_resample_move.py --heldout 100-114 --out /tmp/rm_study.json
+    python benchmarks/study_resample_move.py --phase tune --tuning-json tuning.json
+    python benchmarks/study_resample_move.py --phase heldout --tuning-json tuning.json \
+        --heldout 100-114 --out study.json > tables.md
 """
 
 from __future__ import annotations
@@ -144,19 +149,33 @@ def tune(tuning, loops):
     return chosen_rm, chosen_ga, table
 
 
-def equal_time_particles(targets, tuning, loops):
-    """FastSLAM 1.0 particle counts whose mean filter time matches each target time [s]."""
-    log("== equal compute: FastSLAM 1.0 timings ==")
-    grid = [100, 200, 400, 800, 1600]
-    times = []
-    for m in grid:
-        t = agg([run(episode(sd, loops), variant("fastslam1", particles=m), sd)[0]
-                 for sd in tuning[:3]], "filter_wall_s")
-        times.append(t)
-        log(f"  M={m}: {t:.2f} s")
+def equal_time_particles(specs, tuning, loops):
+    """FastSLAM 1.0 particle counts whose filter time matches each variant's (``specs``),
+    from runs interleaved seed by seed."""
+    log("== equal compute: interleaved timings ==")
+    grid = [200, 400, 800, 1600, 3200]
+    t_fs1 = {m: [] for m in grid}
+    t_var = {k: [] for k in specs}
+    for sd in tuning[:3]:
+        ep = episode(sd, loops)
+        for m in grid:
+            t_fs1[m].append(run(ep, variant("fastslam1", particles=m), sd)[0]["filter_wall_s"])
+            for k, spec in specs.items():
+                if m == grid[len(grid) // 2]:  # the variants once per seed, mid-sequence
+                    t_var[k].append(run(ep, spec, sd)[0]["filter_wall_s"])
+        log(f"  seed {sd}: " + ", ".join(f"M={m}: {t_fs1[m][-1]:.2f}" for m in grid)
+            + "; " + ", ".join(f"{k}: {t_var[k][-1]:.2f}" for k in specs))
+    times = [float(np.mean(t_fs1[m])) for m in grid]
     lm, lt = np.log(grid), np.log(times)
-    return {k: int(round(np.exp(np.interp(np.log(v), lt, lm)) / 10) * 10)
-            for k, v in targets.items()}, dict(zip(grid, times, strict=True))
+    slope = (lm[-1] - lm[0]) / (lt[-1] - lt[0])
+    out = {}
+    for k, v in t_var.items():
+        x = np.log(np.mean(v))
+        # inside the grid interpolate, outside extrapolate along the end-to-end slope
+        y = np.interp(x, lt, lm) if lt[0] <= x <= lt[-1] else lm[0] + slope * (x - lt[0])
+        out[k] = int(round(np.exp(y) / 10) * 10)
+    return out, {"fastslam1": dict(zip(grid, times, strict=True)),
+                 "variants": {k: float(np.mean(v)) for k, v in t_var.items()}}
 
 
 def main():
@@ -167,29 +186,34 @@ def main():
     ap.add_argument("--ref-particles", type=int, default=10_000)
     ap.add_argument("--cache", default="/tmp/rm_study_cache")
     ap.add_argument("--out", default="/tmp/rm_study.json")
+    ap.add_argument("--phase", choices=("all", "tune", "heldout"), default="all")
+    ap.add_argument("--tuning-json", default="/tmp/rm_tuning.json")
     args = ap.parse_args()
     cache = Path(args.cache)
     cache.mkdir(parents=True, exist_ok=True)
     tuning, heldout = seeds(args.tuning), seeds(args.heldout)
     t0 = time.perf_counter()
-    chosen_rm, chosen_ga, tuning_table = tune(tuning, args.loops)
+    if args.phase in ("all", "tune"):
+        chosen_rm, chosen_ga, tuning_table = tune(tuning, args.loops)
+        json.dump({"args": vars(args), "chosen_rm": chosen_rm, "chosen_ga_pso": chosen_ga,
+                   "tuning": tuning_table}, open(args.tuning_json, "w"), indent=1)
+        if args.phase == "tune":
+            return
+    else:
+        tuned = json.load(open(args.tuning_json))
+        chosen_rm, chosen_ga = tuned["chosen_rm"], tuned["chosen_ga_pso"]
+        tuning_table = tuned["tuning"]
     log(f"chosen rm: {chosen_rm}; chosen ga_pso: {chosen_ga}")
     specs = {
         "fastslam1_rm": variant("fastslam1_rm", stage=chosen_rm),
         "fastslam1_rm_is": variant("fastslam1_rm_is", stage=chosen_rm),
         "ga_pso_fastslam_rm": variant("ga_pso_fastslam_rm", stage=chosen_ga),
     }
-    # the chosen settings' own times (not the grid's mean)
-    times = {"fastslam1_rm": next(r["filter_wall_s"] for r in tuning_table
-                                  if r["setting"] == f"rm {chosen_rm}"),
-             "ga_pso_fastslam_rm": next(r["filter_wall_s"] for r in tuning_table
-                                        if r["setting"] == f"ga_pso {chosen_ga}")}
-    m_eq, fs1_times = equal_time_particles(times, tuning, args.loops)
+    m_eq, timings = equal_time_particles(specs, tuning, args.loops)
     log(f"equal-time FastSLAM 1.0 particles: {m_eq}")
     specs["fastslam1"] = variant("fastslam1")
-    specs["fastslam1_eq_rm"] = variant("fastslam1", particles=m_eq["fastslam1_rm"])
-    specs["fastslam1_eq_ga_pso_rm"] = variant("fastslam1",
-                                              particles=m_eq["ga_pso_fastslam_rm"])
+    for k in list(m_eq):
+        specs[f"fastslam1_eq_{k}"] = variant("fastslam1", particles=m_eq[k])
     lag = chosen_rm["lag"]
     rows = {k: [] for k in specs}
     for sd in heldout:
@@ -200,7 +224,7 @@ def main():
             rows[name].append(run(ep, spec, sd, lag=lag, ref=ref)[0])
         log("  " + ", ".join(f"{k}: {rows[k][-1]['rmse_pose_ref_m']:.2f}" for k in specs))
     json.dump({"args": vars(args), "chosen_rm": chosen_rm, "chosen_ga_pso": chosen_ga,
-               "tuning": tuning_table, "fastslam1_times": fs1_times, "equal_time": m_eq,
+               "tuning": tuning_table, "timings": timings, "equal_time": m_eq,
                "heldout": rows}, open(args.out, "w"), indent=1)
     report(tuning_table, chosen_rm, chosen_ga, m_eq, rows, lag)
 
@@ -231,9 +255,8 @@ def report(tuning_table, chosen_rm, chosen_ga, m_eq, rows, lag):
     print("\n### Paired Wilcoxon p (held-out), variant vs FastSLAM 1.0 at its equal time\n")
     print("| variant | baseline | metric | variant better on | p |")
     print("|---|---|---|---|---|")
-    for name, base in (("fastslam1_rm", "fastslam1_eq_rm"),
-                       ("fastslam1_rm_is", "fastslam1_eq_rm"),
-                       ("ga_pso_fastslam_rm", "fastslam1_eq_ga_pso_rm")):
+    for name in ("fastslam1_rm", "fastslam1_rm_is", "ga_pso_fastslam_rm"):
+        base = f"fastslam1_eq_{name}"
         for key in ("rmse_pose_ref_m", "rmse_landmarks_ref_m", "rmse_pose_m"):
             a = np.array([r[key] for r in rows[name]])
             b = np.array([r[key] for r in rows[base]])

@@ -3,6 +3,8 @@
 # `lag` epoch poses take a random-walk step on their motion innovations, accepted by the exact
 # Metropolis-Hastings ratio (motion terms x predictive likelihoods of its landmark EKFs re-run over
 # the lag). Copies of one ancestor then diverge in path and map. docs/algorithms.md section 8.
+# lag 2, walk_scale 0.5, trigger resampled (and proposal_scale 1.0) chosen on tuning seeds 0-9 of the
+# kinematic webmap (docs/results.md, benchmarks/study_resample_move.py).
 name: fastslam1_rm
 proposal: fastslam1
 particles: 100
@@ -17,7 +19,7 @@ stages:
   - kind: "hybridslam.soft.resample_move:ResampleMoveStage"
     label: rm
     correction: metropolis
-    lag: 4
+    lag: 2
     proposals: [walk]
     sweeps: 1
     walk_scale: 0.5

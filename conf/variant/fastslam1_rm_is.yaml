@@ -1,6 +1,8 @@
 # fastslam1_rm with importance-weighted block proposals (Doucet, Briers and Senecal 2006) instead
 # of the Metropolis-Hastings step: each random-walk block carries the weight pi(b') / pi(b) and
 # the particle keeps the old or the new block unbiasedly. docs/algorithms.md section 8.
+# lag 2, walk_scale 0.5, trigger resampled (and proposal_scale 1.0) chosen on tuning seeds 0-9 of the
+# kinematic webmap (docs/results.md, benchmarks/study_resample_move.py).
 name: fastslam1_rm_is
 proposal: fastslam1
 particles: 100
@@ -15,7 +17,7 @@ stages:
   - kind: "hybridslam.soft.resample_move:ResampleMoveStage"
     label: rm
     correction: importance
-    lag: 4
+    lag: 2
     proposals: [walk]
     sweeps: 1
     walk_scale: 0.5

@@ -4,6 +4,8 @@
 # poses, followed by the random-walk step of fastslam1_rm; every draw accepted by the exact
 # Metropolis-Hastings ratio. A centre never uses the particle's own block (or a copy of it).
 # docs/algorithms.md section 8.
+# lag 2, walk_scale 0.5, trigger resampled (and proposal_scale 1.0) chosen on tuning seeds 0-9 of the
+# kinematic webmap (docs/results.md, benchmarks/study_resample_move.py).
 name: ga_pso_fastslam_rm
 proposal: fastslam1
 particles: 100
@@ -18,7 +20,7 @@ stages:
   - kind: "hybridslam.soft.resample_move:ResampleMoveStage"
     label: rm
     correction: metropolis
-    lag: 4
+    lag: 2
     proposals: [ga_pso, walk]
     sweeps: 1
     walk_scale: 0.5
