@@ -155,9 +155,9 @@ def test_the_testbed_validates_with_hybridslam_checks_only():
 
 # --- the variant group ----------------------------------------------------------------------
 def _stage_defaults(kind):
-    from hybridslam.soft import STAGE_KINDS
+    from hybridslam.soft import stage_class
 
-    return {f.name: _default(f) for f in dataclasses.fields(STAGE_KINDS[kind].Options)}
+    return {f.name: _default(f) for f in dataclasses.fields(stage_class(kind).Options)}
 
 
 @pytest.mark.parametrize("path", sorted((CONF / "variant").glob("*.yaml")), ids=lambda p: p.name)
@@ -173,7 +173,9 @@ def test_variant_files_state_only_what_differs_from_their_schema(path):
     assert not restated, f"{path} restates the default(s) {restated}"
     for stage in data.get("stages", []):
         d = _stage_defaults(stage["kind"])
-        again = {k: v for k, v in stage.items() if k != "kind" and d.get(k) == v}
+        # a stage named module:Class is labelled by its class name unless the file says
+        again = {k: v for k, v in stage.items() if k != "kind" and d.get(k) == v
+                 and not (k == "label" and ":" in stage["kind"])}
         assert not again, f"{path}: stage {stage['kind']} restates {again}"
 
 
