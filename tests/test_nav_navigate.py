@@ -108,3 +108,21 @@ def test_no_ompl_output_at_interpreter_exit():
                          timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout == "" and out.stderr == ""
+
+
+def test_the_animation_draws_the_planner_obstacles_and_plans(tmp_path):
+    """plots.animation on a navigation run: the scene carries the inflated discs the planner
+    used (wider than the cylinders) and every plan at the step it was made."""
+    from testbed.app.scene import load_scene
+
+    overrides = ["world=forest", "task=navigate", "sim.steer_by=estimate", "variant=fastslam1",
+                 "variant.particles=20", "task.time_limit_s=15", "progress=false",
+                 "plots.animation=true", "plots.format=gif", "plots.duration_s=2",
+                 "plots.dpi=40"]
+    m = run(compose_cfg(*overrides), tmp_path, overrides)
+    scene = load_scene(tmp_path)
+    assert scene.obstacles is not None and len(scene.obstacles) > 0
+    assert np.all(scene.obstacles[:, 2] > 0.3)  # cylinder radius + robot radius + k sigma
+    assert (tmp_path / "animation.gif").stat().st_size > 0
+    plans = json.loads((tmp_path / "plans.json").read_text())["plans"]
+    assert len(plans) >= 1 and m["replans"] >= 0

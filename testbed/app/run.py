@@ -237,7 +237,8 @@ def _run(s: Settings, ev, out: Path, folder: RunFolder, t_start: float) -> dict:
                          f"{metrics['variant']} navigating {metrics['world']} "
                          f"(seed {metrics['seed']}, steer by {src.steer_by})")
     if snap is not None:
-        viz.write(out, s, result, episode, snap, progress=progress_enabled(s.progress))
+        viz.write(out, s, result, episode, snap, progress=progress_enabled(s.progress),
+                  navigator=None if nav_record is None else nav_record["navigator"])
     folder.mark(metrics["status"], reasons=reasons)  # last: the run's outputs are complete
     print(_summary(metrics, out))
     print(cache_info.line())

@@ -20,6 +20,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
+import numpy as np
+
 from hybridslam.snapshots import SnapshotCollector
 
 from .scene import SNAPSHOTS_FILE, count_epochs, save_scene, scene_from_run
@@ -46,13 +48,30 @@ def snapshot_collector(s, episode=None) -> SnapshotCollector | None:
     return SnapshotCollector(every=snapshot_stride(n, frames), max_frames=frames - 1)
 
 
-def write(out: Path, s, result, episode, snap: SnapshotCollector, progress: bool = False):
-    """Write ``snapshots.npz`` and what ``s`` asks for; returns the paths written."""
+def navigation_layers(nav, episode):
+    """``(obstacles (O, 3) [x, y, radius] [m], plans [(step, (P, 2) polyline)])`` of a
+    navigator (task=navigate) for the scene: the inflated discs the planner used last and every
+    plan at the control step it was made."""
+    obs = nav.obstacles()
+    obstacles = np.column_stack([obs.centres, obs.radii]) if len(obs) else np.zeros((0, 3))
+    t = np.asarray(episode.control_t)
+    plans = [(int(min(np.searchsorted(t, p.t), len(t) - 1)), np.asarray(p.path, float))
+             for p in nav.plans]
+    return obstacles, plans
+
+
+def write(out: Path, s, result, episode, snap: SnapshotCollector, progress: bool = False,
+          navigator=None):
+    """Write ``snapshots.npz`` and what ``s`` asks for; returns the paths written.
+    ``navigator``: the run's (task=navigate), whose plans and obstacles the frames draw."""
     waypoints = s.world.waypoints if s.world is not None else None
     threshold = s.filter_config.resample_threshold if s.filter_config is not None else None
     label = f"{result.variant} (seed {result.seed}, M = {result.particles})"
+    obstacles, plans = (None, None) if navigator is None else navigation_layers(navigator,
+                                                                               episode)
     scene = scene_from_run(result, episode, snap.result(), label=label,
-                           resample_threshold=threshold, waypoints=waypoints)
+                           resample_threshold=threshold, waypoints=waypoints,
+                           obstacles=obstacles, plans=plans)
     paths = [save_scene(Path(out) / SNAPSHOTS_FILE, scene)]
     if s.animation is not None:
         from .animation import render_animation
