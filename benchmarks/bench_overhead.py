@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from bench_variants import VARIANTS, webmap_episode  # noqa: E402
 
 from hybridslam.variants import run_variant  # noqa: E402
-from testbed.app.sources import variant_spec
+from testbed.app.config import variant_spec
 
 SIZES = (2, 100, 1000)
 

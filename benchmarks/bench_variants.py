@@ -20,7 +20,7 @@ import yaml
 
 from hybridslam.synthetic import simulate_episode
 from hybridslam.variants import run_variant
-from testbed.app.sources import variant_spec
+from testbed.app.config import variant_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 VARIANTS = ["fastslam1", "fastslam2", "ga_fastslam", "pso_fastslam", "ga_pso_fastslam",

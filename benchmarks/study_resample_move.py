@@ -42,7 +42,7 @@ from hybridslam.runner import run_filter
 from hybridslam.soft.lag import LagAncestors
 from hybridslam.stats import paired_wilcoxon
 from hybridslam.synthetic import simulate_episode
-from testbed.app.sources import variant_spec  # noqa: E402
+from testbed.app.config import variant_spec  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 STAGE = "hybridslam.soft.resample_move:ResampleMoveStage"

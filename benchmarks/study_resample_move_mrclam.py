@@ -21,10 +21,9 @@ import numpy as np
 
 from hybridslam.evaluation import evaluate
 from hybridslam.variants import run_variant
+from testbed.app.config import dataset_config, variant_spec  # noqa: E402
 from testbed.app.sources import (
-    dataset_config,
     episode_from_dataset,
-    variant_spec,  # noqa: E402
 )
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -59,11 +59,20 @@ import hashlib
 import json
 import os
 import zipfile
+from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 
 import numpy as np
 
 from .errors import EpisodeError
+from .readings import (  # noqa: F401  (bounds of the readings, re-exported)
+    MAX_ANGLE,
+    MAX_COORD,
+    MAX_DT,
+    MAX_RANGE,
+    MAX_SPEED,
+    MAX_TURN_RATE,
+)
 
 __all__ = ["Episode", "episode_sha256", "load_episode", "save_episode"]
 
@@ -78,7 +87,7 @@ _REQUIRED = {
     "initial_pose": ((3,), np.floating),
 }
 #: physical bounds per field, per column: (lower, upper, unit); see the module docstring
-MAX_SPEED, MAX_TURN_RATE, MAX_RANGE, MAX_ANGLE, MAX_COORD, MAX_DT = 1e3, 1e3, 1e6, 1e3, 1e7, 1e6
+
 _POSE_BOUNDS = [(-MAX_COORD, MAX_COORD, "m"), (-MAX_COORD, MAX_COORD, "m"),
                 (-MAX_ANGLE, MAX_ANGLE, "rad")]
 _BOUNDS = {
@@ -394,7 +403,6 @@ def load_episode(path: str | os.PathLike, *, invalid_readings: str = "error") ->
     and ``meta["odometry_cov_scale"]`` the variance factor of each bridged step (a list of
     ``[step, factor]``), which a filter should apply to that step's odometry covariance.
     """
-    from .readings import cleaned_episode
 
     path = os.fspath(path)
     _sniff(path)
@@ -442,3 +450,25 @@ def episode_sha256(ep: Episode) -> str:
         h.update(f"{name}|{arr.dtype.str}|{arr.shape}|".encode())
         h.update(arr.tobytes())
     return h.hexdigest()
+
+
+def cleaned_episode(arrays: Mapping[str, np.ndarray], meta: dict | None = None,
+                    policy: str = "error", *, where: str = "episode"):
+    """An :class:`~hybridslam.episode.Episode` of the raw fields ``arrays`` after
+    :func:`clean_readings` with ``policy``: with ``drop`` its ``meta["invalid_readings"]`` holds
+    the :class:`ReadingsReport` and ``meta["odometry_cov_scale"]`` the ``[step, factor]`` of
+    every bridged step (a clean episode that already carries them, written after an earlier
+    drop, keeps its own). Episode errors are prefixed with ``where``."""
+    from .readings import clean_readings
+
+    meta = dict(meta or {})
+    kw, scale, report = clean_readings(arrays, policy, where=where)
+    cleaned = report.observations_dropped or report.odometry_bridged
+    if policy != "error" and (cleaned or "invalid_readings" not in meta):
+        meta["invalid_readings"] = report.as_dict()
+        meta["odometry_cov_scale"] = [[int(k), float(scale[k])]
+                                      for k in np.flatnonzero(scale != 1.0)]
+    try:
+        return Episode(**kw, meta=meta)
+    except EpisodeError as err:
+        raise EpisodeError(f"{where}: {err}") from err

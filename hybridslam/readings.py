@@ -35,8 +35,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .episode import MAX_ANGLE, MAX_RANGE, MAX_SPEED, MAX_TURN_RATE
 from .errors import EpisodeError
+
+# physical plausibility bounds of every reading (hybridslam.episode checks them too)
+MAX_SPEED, MAX_TURN_RATE, MAX_RANGE, MAX_ANGLE, MAX_COORD, MAX_DT = 1e3, 1e3, 1e6, 1e3, 1e7, 1e6
 
 __all__ = [
     "INVALID_READINGS",
@@ -216,25 +218,3 @@ def episode_cov_scale(episode) -> np.ndarray | None:
     scale = np.ones(k)
     scale[steps.astype(np.int64)] = factors
     return scale
-
-
-def cleaned_episode(arrays: Mapping[str, np.ndarray], meta: dict | None = None,
-                    policy: str = "error", *, where: str = "episode"):
-    """An :class:`~hybridslam.episode.Episode` of the raw fields ``arrays`` after
-    :func:`clean_readings` with ``policy``: with ``drop`` its ``meta["invalid_readings"]`` holds
-    the :class:`ReadingsReport` and ``meta["odometry_cov_scale"]`` the ``[step, factor]`` of
-    every bridged step (a clean episode that already carries them, written after an earlier
-    drop, keeps its own). Episode errors are prefixed with ``where``."""
-    from .episode import Episode
-
-    meta = dict(meta or {})
-    kw, scale, report = clean_readings(arrays, policy, where=where)
-    cleaned = report.observations_dropped or report.odometry_bridged
-    if policy != "error" and (cleaned or "invalid_readings" not in meta):
-        meta["invalid_readings"] = report.as_dict()
-        meta["odometry_cov_scale"] = [[int(k), float(scale[k])]
-                                      for k in np.flatnonzero(scale != 1.0)]
-    try:
-        return Episode(**kw, meta=meta)
-    except EpisodeError as err:
-        raise EpisodeError(f"{where}: {err}") from err

@@ -16,10 +16,9 @@ from hybridslam.errors import ConfigError
 from hybridslam.evaluation import evaluate
 from hybridslam.runner import OnlineRun
 from hybridslam.variants import run_variant
-from testbed.app.config import build_settings, conf_dir
+from testbed.app.config import build_settings, conf_dir, variant_spec
 from testbed.app.paths import world_path
 from testbed.app.run import run
-from testbed.app.sources import variant_spec
 from testbed.sim.faults import FaultConfig, FaultInjector
 from testbed.sim.odometry import NoiseConfig
 from testbed.sim.robot import RobotConfig

@@ -17,7 +17,7 @@ from hybridslam.errors import HybridSlamError
 from hybridslam.evaluation import evaluate
 from hybridslam.readings import InvalidReadingError, bridge_inflation, clean_readings
 from hybridslam.variants import run_variant
-from testbed.app.sources import variant_spec
+from testbed.app.config import variant_spec
 
 VARIANT_DIR = Path(__file__).resolve().parents[1] / "conf" / "variant"
 VARIANTS = {p.stem: variant_spec(p.stem) for p in sorted(VARIANT_DIR.glob("*.yaml"))}

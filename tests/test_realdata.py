@@ -18,7 +18,8 @@ from hybridslam.datasets.victoria_park import gtsam_data_file, load_victoria_par
 from hybridslam.errors import ConfigError, DatasetError
 from hybridslam.evaluation import evaluate
 from hybridslam.variants import run_variant
-from testbed.app.sources import dataset_config, dataset_selected, episode_from_dataset
+from testbed.app.config import dataset_config, dataset_selected
+from testbed.app.sources import episode_from_dataset
 
 REPO = Path(__file__).resolve().parents[1]
 HAS_GTSAM = importlib.util.find_spec("gtsam") is not None

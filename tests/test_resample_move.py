@@ -22,7 +22,7 @@ from hybridslam.runner import run_filter
 from hybridslam.soft.lag import BlockTarget, between, compose, rotation3
 from hybridslam.soft.resample_move import ResampleMoveOptions, move_step
 from hybridslam.synthetic import simulate_episode, square_world
-from testbed.app.sources import variant_spec
+from testbed.app.config import variant_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 R_OBS = np.diag([0.15**2, 0.04**2])

@@ -25,7 +25,7 @@ from hybridslam.runner import OnlineRun, run_filter
 from hybridslam.soft import GAStage, PSOStage, build_stages, weights_record_arrays
 from hybridslam.synthetic import simulate_episode, square_world
 from hybridslam.variants import filter_config_from_mapping
-from testbed.app.sources import variant_spec
+from testbed.app.config import variant_spec
 
 VARIANT_DIR = Path(__file__).resolve().parents[1] / "conf" / "variant"
 SOFT_VARIANTS = ["ga_fastslam", "pso_fastslam", "ga_pso_fastslam", "ga_pso_fastslam_c"]

@@ -13,8 +13,8 @@ import pytest
 
 from hybridslam.evaluation import evaluate
 from hybridslam.variants import run_variant
+from testbed.app.config import variant_spec
 from testbed.app.paths import world_path
-from testbed.app.sources import variant_spec
 from testbed.sim.simulate import NoiseConfig, RobotConfig, SensorConfig, SimConfig, simulate
 from testbed.sim.worlds import load_world
 

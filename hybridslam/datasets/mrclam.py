@@ -53,9 +53,8 @@ import numpy as np
 
 from ..angles import wrap_angle
 from ..checks import check_int, set_fields
-from ..episode import Episode
+from ..episode import Episode, cleaned_episode
 from ..errors import ConfigError, DatasetError
-from ..readings import cleaned_episode
 
 __all__ = [
     "DOWNLOAD_URL",
@@ -330,7 +329,7 @@ def load_mrclam(
         ``duration_s=None`` runs to the end of the truth span.
     hide_ids : set ``obs_id`` to -1 (unknown association); ``obs_true_id`` keeps the ids.
     invalid_readings : ``error`` | ``drop`` non-finite or implausible odometry and
-        observations (:func:`hybridslam.readings.cleaned_episode`)
+        observations (:func:`hybridslam.episode.cleaned_episode`)
     odometry_std : ``(v, omega)`` [m/s, rad/s], nominal per-step std-dev (diagonal
         ``odometry_cov``); the default is sized for the command's correlated error.
     observation_std : ``(range, bearing)`` [m, rad] (diagonal ``observation_cov``).

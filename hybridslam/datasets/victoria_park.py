@@ -43,9 +43,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ..episode import Episode
+from ..episode import Episode, cleaned_episode
 from ..errors import DatasetError
-from ..readings import cleaned_episode
 
 __all__ = ["VictoriaParkOptions", "gtsam_data_file", "load_victoria_park"]
 
@@ -109,7 +108,7 @@ def load_victoria_park(path: str | os.PathLike | None = None,
     Parameters
     ----------
     path : the file; None finds it in the installed gtsam wheel (:func:`gtsam_data_file`).
-    invalid_readings : ``error`` | ``drop`` (:func:`hybridslam.readings.cleaned_episode`)
+    invalid_readings : ``error`` | ``drop`` (:func:`hybridslam.episode.cleaned_episode`)
 
     Raises :class:`DatasetError` naming the file, and for a malformed line its number.
     """

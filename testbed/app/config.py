@@ -69,7 +69,6 @@ from ..sim.world_checks import check_world
 from ..sim.worlds import WorldSpec, load_world
 from .noise import EstimatorNoise, FilterNoiseOptions, noise_overridden
 from .paths import conf_dir
-from .sources import dataset_selected
 
 __all__ = [
     "AppConfig",
@@ -466,3 +465,37 @@ def register_schemas() -> None:
 
 
 register_schemas()
+
+
+def _composed(group: str, name: str, overrides) -> dict:
+    from hydra import compose, initialize_config_dir
+    from omegaconf import OmegaConf
+
+    from .paths import conf_dir
+
+    register_schemas()
+    with initialize_config_dir(version_base="1.3", config_dir=str(conf_dir()),
+                               job_name=f"{group}_config"):
+        cfg = compose(config_name="config", overrides=[f"{group}={name}", *overrides])
+    return dict(OmegaConf.to_container(cfg[group]))
+
+
+def dataset_config(name: str, *overrides: str) -> dict:
+    """The ``dataset`` node Hydra composes for ``dataset=NAME`` and ``overrides`` (e.g.
+    ``"dataset.robot=2"``), as a plain dict: the group file over its schema, for scripts and
+    tests that load a dataset as the app would. An unset required value stays ``"???"``."""
+    return _composed("dataset", name, overrides)
+
+
+def variant_spec(name: str, *overrides: str) -> dict:
+    """The variant mapping Hydra composes for ``variant=NAME`` and ``overrides`` (e.g.
+    ``"variant.particles=20"``): ``conf/variant/NAME.yaml`` over its schema, as a plain dict
+    for :func:`hybridslam.variants.run_variant` (scripts and tests run a variant as the app
+    would)."""
+    return _composed("variant", name, overrides)
+
+
+def dataset_selected(cfg) -> bool:
+    """Whether the ``dataset`` config names a dataset (not absent, null or ``name: none``)."""
+    spec = _plain(cfg) if cfg is not None else {}
+    return bool(spec) and spec.get("name", "none") not in (None, "none")

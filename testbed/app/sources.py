@@ -39,8 +39,7 @@ from ..sim.estimator import ClosedLoopEstimator
 from .noise import assumed_noise
 from .progress import Bar, progress_enabled
 
-__all__ = ["SOURCES", "Sourced", "dataset_config", "dataset_selected", "episode_from_dataset",
-           "variant_spec"]
+__all__ = ["SOURCES", "Sourced", "episode_from_dataset"]
 
 # what a replay reports of the recording's closed-loop outcome, when the simulator recorded one
 REPLAYED_META = ("waypoints_reached", "waypoints_visited", "landmark_contacts")
@@ -195,41 +194,6 @@ def _plain(cfg) -> dict:
         except (ImportError, ValueError) as err:
             raise ConfigError(f"dataset: expected a mapping, got {type(cfg).__name__}") from err
     return {str(k): v for k, v in cfg.items()}
-
-
-def _composed(group: str, name: str, overrides) -> dict:
-    from hydra import compose, initialize_config_dir
-    from omegaconf import OmegaConf
-
-    from .config import register_schemas
-    from .paths import conf_dir
-
-    register_schemas()
-    with initialize_config_dir(version_base="1.3", config_dir=str(conf_dir()),
-                               job_name=f"{group}_config"):
-        cfg = compose(config_name="config", overrides=[f"{group}={name}", *overrides])
-    return dict(OmegaConf.to_container(cfg[group]))
-
-
-def dataset_config(name: str, *overrides: str) -> dict:
-    """The ``dataset`` node Hydra composes for ``dataset=NAME`` and ``overrides`` (e.g.
-    ``"dataset.robot=2"``), as a plain dict: the group file over its schema, for scripts and
-    tests that load a dataset as the app would. An unset required value stays ``"???"``."""
-    return _composed("dataset", name, overrides)
-
-
-def variant_spec(name: str, *overrides: str) -> dict:
-    """The variant mapping Hydra composes for ``variant=NAME`` and ``overrides`` (e.g.
-    ``"variant.particles=20"``): ``conf/variant/NAME.yaml`` over its schema, as a plain dict
-    for :func:`hybridslam.variants.run_variant` (scripts and tests run a variant as the app
-    would)."""
-    return _composed("variant", name, overrides)
-
-
-def dataset_selected(cfg) -> bool:
-    """Whether the ``dataset`` config names a dataset (not absent, null or ``name: none``)."""
-    spec = _plain(cfg)
-    return bool(spec) and spec.get("name", "none") not in (None, "none")
 
 
 def episode_from_dataset(cfg, invalid_readings: str = "drop") -> Episode:
