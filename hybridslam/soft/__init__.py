@@ -27,12 +27,12 @@ The algorithms, their constants and why the corrected moves exist: ``docs/algori
 
 from __future__ import annotations
 
-import importlib
 from collections.abc import Mapping, Sequence
 
 from ..errors import ConfigError
 from .ga import GAOptions, GAStage
 from .moves import MOVES, FaithfulMove, ImportanceMove, MetropolisMove, Move
+from .named import named_class
 from .options import options_from_mapping
 from .pso import PSOOptions, PSOStage
 from .record import weights_record_arrays
@@ -60,19 +60,8 @@ STAGE_KINDS = {"ga": GAStage, "pso": PSOStage}
 
 def stage_class(kind, where: str = "stage") -> type:
     """The stage class a ``kind`` names: a key of :data:`STAGE_KINDS` or ``module:Class``."""
-    if isinstance(kind, str) and ":" in kind:
-        module, _, name = kind.partition(":")
-        try:
-            cls = getattr(importlib.import_module(module), name)
-        except (ImportError, AttributeError) as err:
-            raise ConfigError(f"{where}.kind={kind!r}: cannot import it ({err})") from err
-        if not (isinstance(cls, type) and issubclass(cls, Stage) and cls.Options is not None):
-            raise ConfigError(f"{where}.kind={kind!r} is not a Stage class with Options")
-        return cls
-    if kind not in STAGE_KINDS:
-        raise ConfigError(f"{where}.kind={kind!r} is unknown; kinds are {', '.join(STAGE_KINDS)}"
-                          " (or module:Class)")
-    return STAGE_KINDS[kind]
+    return named_class(kind, STAGE_KINDS, Stage, f"{where}.kind",
+                       check=lambda cls: cls.Options is not None)
 
 
 def build_stage(spec: Mapping, where: str = "stage"):

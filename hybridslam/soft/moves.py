@@ -25,11 +25,9 @@ mask (M,))``; it reports what it moved to ``ctx.record``. ``correction`` names a
 
 from __future__ import annotations
 
-import importlib
-
 import numpy as np
 
-from ..errors import ConfigError
+from .named import named_class
 from .posegauss import PoseGaussian, sample_pose_gaussian, sym3_inverse
 from .target import laplace_information, log_likelihood, log_prior
 
@@ -182,16 +180,4 @@ CORRECTIONS = tuple(MOVES)
 
 def move_class(correction: str) -> type:
     """The move class a ``correction`` names: a key of :data:`MOVES` or ``module:Class``."""
-    if isinstance(correction, str) and ":" in correction:
-        module, _, name = correction.partition(":")
-        try:
-            cls = getattr(importlib.import_module(module), name)
-        except (ImportError, AttributeError) as err:
-            raise ConfigError(f"correction={correction!r}: cannot import it ({err})") from err
-        if not (isinstance(cls, type) and issubclass(cls, Move)):
-            raise ConfigError(f"correction={correction!r} is not a Move class")
-        return cls
-    if correction not in MOVES:
-        raise ConfigError(
-            f"correction={correction!r} is not one of {', '.join(MOVES)} (or module:Class)")
-    return MOVES[correction]
+    return named_class(correction, MOVES, Move, "correction")
