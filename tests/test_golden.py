@@ -4,7 +4,9 @@ must not change a number; a change meant to alter one re-records that case and s
 
 from __future__ import annotations
 
+import json
 import math
+import subprocess
 import sys
 from pathlib import Path
 
@@ -18,10 +20,21 @@ GOLDEN = golden_cases.load_golden()
 
 @pytest.fixture(scope="module")
 def fresh(tmp_path_factory):
-    """Runs every case once, in order (the replays read the episodes the sim cases wrote)."""
+    """Runs every case once, in order (the replays read the episodes the sim cases wrote), in a
+    child process with the numerical libraries' CPU dispatch pinned (cases.pinned_env)."""
     workdir = tmp_path_factory.mktemp("golden")
-    return {name: golden_cases.run_case(name, overrides, workdir)
-            for name, overrides in golden_cases.cases(workdir).items()}
+    out = workdir / "fresh.json"
+    proc = golden_cases.run_pinned(["--dump", str(out), str(workdir)], timeout=1800)
+    assert proc.returncode == 0, f"the golden cases failed:\n{proc.stdout}\n{proc.stderr}"
+    return json.loads(out.read_text())
+
+
+def test_the_pinned_child_takes_the_baseline_code_path(tmp_path):
+    code = ("import numpy; from numpy._core._multiarray_umath import __cpu_dispatch__, "
+            "__cpu_features__; print(sum(__cpu_features__[f] for f in __cpu_dispatch__))")
+    proc = subprocess.run([sys.executable, "-c", code], env=golden_cases.pinned_env(),
+                          capture_output=True, text=True, check=True)
+    assert proc.stdout.strip() == "0"
 
 
 def _differences(expected, actual, path=""):

@@ -81,3 +81,12 @@ def test_every_preset_composes_and_defines_its_sweep(name):
     # every variant a preset names exists
     variants = {o.split("=", 1)[1] for job in jobs for o in job if o.startswith("variant=")}
     assert variants and all((conf_dir() / "variant" / f"{v}.yaml").is_file() for v in variants)
+    # the first and the last job compose, with the values they sweep in the config
+    for job in (jobs[0], jobs[-1]):
+        with initialize_config_dir(version_base="1.3", config_dir=str(conf_dir())):
+            job_cfg = compose("config", overrides=[f"+experiment={name}", *job])
+        for o in job:
+            key, value = o.lstrip("+").split("=", 1)
+            if (conf_dir() / key).is_dir():  # a config group, checked above
+                continue
+            assert str(OmegaConf.select(job_cfg, key)) == value, o

@@ -8,6 +8,13 @@ alter a number, re-record that case alone and say which and why in the commit::
     python tests/golden/cases.py --record            # every case
     python tests/golden/cases.py --record CASE ...   # some
 
+The cases run in a child process whose numerical libraries are pinned to one code path
+(:func:`pinned_env`): numpy's SIMD kernels (``sin``, ``cos``, ``exp``, ...) and OpenBLAS pick
+their code at run time by the CPU's features, so the same code and seed give results that differ
+in the last bits between, say, an AVX-512 machine and an AVX2 one. With the dispatch pinned to
+the baseline every x86-64 machine computes the same bits, and the golden set can be compared
+exactly on any of them.
+
 Cases: every variant replayed on a short pybullet ``webmap`` episode and on a kinematic one,
 the physics simulation itself (its episode digest), a closed loop, unknown association, and
 MRCLAM dataset 6 robot 1 for 60 s (when the dataset is on the machine).
@@ -17,6 +24,9 @@ from __future__ import annotations
 
 import hashlib
 import json
+import os
+import platform
+import subprocess
 import sys
 from pathlib import Path
 
@@ -139,6 +149,35 @@ def run_case(name: str, overrides: list[str], workdir: Path) -> dict:
     return json.loads(json.dumps(kept))
 
 
+PINNED = "HYBRIDSLAM_GOLDEN_PINNED"
+
+
+def pinned_env() -> dict:
+    """The environment of a child process that computes the same bits on any machine of this
+    architecture: numpy's run-time dispatched SIMD features off (its compiled baseline only),
+    OpenBLAS on one thread and, on x86-64, one fixed kernel set."""
+    from numpy._core._multiarray_umath import __cpu_dispatch__
+
+    env = dict(os.environ)
+    env.update({PINNED: "1", "NPY_DISABLE_CPU_FEATURES": " ".join(__cpu_dispatch__),
+                "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"})
+    if platform.machine().lower() in ("x86_64", "amd64"):
+        env["OPENBLAS_CORETYPE"] = "Haswell"
+    return env
+
+
+def run_pinned(args: list[str], timeout: float | None = None) -> subprocess.CompletedProcess:
+    """``python cases.py ARGS`` in the pinned environment (output captured)."""
+    return subprocess.run([sys.executable, str(Path(__file__).resolve()), *args],
+                          env=pinned_env(), capture_output=True, text=True, timeout=timeout)
+
+
+def run_all(workdir: Path) -> dict:
+    """Every case, in order, in this process: name -> kept metrics."""
+    return {name: run_case(name, overrides, workdir)
+            for name, overrides in cases(workdir).items()}
+
+
 def load_golden() -> dict:
     return json.loads(GOLDEN.read_text())
 
@@ -158,8 +197,20 @@ def record(names: list[str]) -> None:
     GOLDEN.write_text(json.dumps(dict(sorted(golden.items())), indent=1, sort_keys=True) + "\n")
 
 
+USAGE = ("usage: python tests/golden/cases.py --record [CASE ...]\n"
+         "       python tests/golden/cases.py --dump OUT.json WORKDIR")
+
 if __name__ == "__main__":
     args = sys.argv[1:]
-    if not args or args[0] != "--record":
-        sys.exit("usage: python tests/golden/cases.py --record [CASE ...]")
-    record(args[1:])
+    if not args or args[0] not in ("--record", "--dump"):
+        sys.exit(USAGE)
+    if os.environ.get(PINNED) != "1":  # start again with the dispatch pinned
+        child = subprocess.run([sys.executable, str(Path(__file__).resolve()), *args],
+                               env=pinned_env())
+        sys.exit(child.returncode)
+    if args[0] == "--record":
+        record(args[1:])
+    else:
+        if len(args) != 3:
+            sys.exit(USAGE)
+        Path(args[1]).write_text(json.dumps(run_all(Path(args[2]))) + "\n")
