@@ -13,6 +13,9 @@ kind                   runner
 ``ekf_slam``           :func:`hybridslam.baselines.run_ekf_slam`
 ``smoothing``          :func:`hybridslam.baselines.run_smoothing` (needs ``gtsam``)
 =====================  ===============================================================
+
+:func:`online_estimator` gives the same estimators (but smoothing) driven step by step, for a
+simulator that steers by the estimate.
 """
 
 from __future__ import annotations
@@ -20,9 +23,11 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 from .baselines import run_dead_reckoning, run_ekf_slam, run_smoothing
+from .baselines.dead_reckoning import OnlineDeadReckoning
+from .baselines.ekf_slam import OnlineEKFSLAM
 from .config import FilterConfig
 from .errors import ConfigError
-from .runner import run_filter
+from .runner import OnlineRun, run_filter
 
 PARTICLE_FILTER = "particle_filter"
 
@@ -40,6 +45,41 @@ ESTIMATORS = {
     "ekf_slam": run_ekf_slam,
     "smoothing": run_smoothing,
 }
+
+
+# kinds that can run online (step by step, e.g. steering a robot in closed loop); smoothing
+# needs the whole episode
+ONLINE_BASELINES = {"dead_reckoning": OnlineDeadReckoning, "ekf_slam": OnlineEKFSLAM}
+
+
+def online_estimator(variant, initial_pose, odometry_cov, observation_cov, seed: int = 0,
+                     collect=(), where: str = "variant"):
+    """An estimator driven one control step at a time: ``advance``, ``observe``,
+    ``pose_estimate``, ``map_estimate``, ``finish``.
+
+    Parameters
+    ----------
+    variant : a :class:`FilterConfig` (an :class:`~hybridslam.runner.OnlineRun`, whose
+        covariances are taken as given: the variant's scales already applied) or a variant
+        mapping with ``kind`` in :data:`ONLINE_BASELINES` (whose own keys apply on top of the
+        nominal covariances)
+    initial_pose : (3,) [m, m, rad]; odometry_cov, observation_cov : (2, 2)
+    seed : the particle filter's seed; collect : its extra collectors
+    """
+    if isinstance(variant, FilterConfig):
+        return OnlineRun(variant, initial_pose, odometry_cov, observation_cov, seed,
+                         collect=collect)
+    kind = dict(variant).get("kind") or PARTICLE_FILTER
+    if kind == PARTICLE_FILTER:
+        return online_estimator(FilterConfig.from_mapping(variant, where), initial_pose,
+                                odometry_cov, observation_cov, seed, collect, where)
+    if kind not in ONLINE_BASELINES:
+        raise ConfigError(f"{where}.kind={kind!r} cannot run step by step (online: "
+                          f"{', '.join([PARTICLE_FILTER, *ONLINE_BASELINES])})")
+    if collect:
+        raise ConfigError(f"{where}: collectors (collect=) apply to particle filters only, "
+                          f"not kind={kind!r}")
+    return ONLINE_BASELINES[kind](variant, initial_pose, odometry_cov, observation_cov, where)
 
 
 def run_variant(episode, spec: Mapping, seed: int = 0, where: str = "variant", progress=None,

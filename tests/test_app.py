@@ -315,6 +315,29 @@ def test_closed_loop_reaches_the_waypoints_and_matches_a_replay(tmp_path):
 
 
 @pytest.mark.sim
+@pytest.mark.parametrize("variant", ["ekf_slam", "dead_reckoning"])
+def test_a_baseline_steers_in_closed_loop_and_matches_its_replay(tmp_path, variant):
+    over = ["world=simple", "sim.steer_by=estimate", "plots=false", f"variant={variant}",
+            "seed=4", "sim.max_duration_s=30"]
+    m = run(compose_cfg(*over), tmp_path, overrides=over)
+    assert m["steer_by"] == "estimate" and m["variant"] == variant
+    assert m["waypoints_visited"] >= 1 and m["rmse_pose_m"] is not None
+    ep = load_episode(tmp_path / "episode.npz")
+    replay = [f"episode={tmp_path / 'episode.npz'}", "plots=false", f"variant={variant}",
+              "seed=4"]
+    again = run(compose_cfg(*replay), tmp_path / "replay", overrides=replay)
+    assert m["filter_initial_pose"] == ep.initial_pose.tolist()
+    for key in RMSE_KEYS + ("nees_pose_mean",):
+        assert again[key] == pytest.approx(m[key], rel=1e-9), key
+
+
+def test_smoothing_cannot_steer(tmp_path):
+    with pytest.raises(ConfigError, match="step by step"):
+        run(compose_cfg("world=simple", "sim.steer_by=estimate", "variant=smoothing",
+                        "plots=false"), tmp_path)
+
+
+@pytest.mark.sim
 def test_noise_free_run_assumes_the_floor_noise(tmp_path):
     m = run(compose_cfg("world=simple", "noise=zero", "plots=false", "variant.particles=30"),
             tmp_path)

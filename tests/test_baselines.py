@@ -286,3 +286,44 @@ def test_observation_model_columns_are_the_jacobians():
     Hx, Hm = observation_jacobians(x[:3], x[3:5])
     np.testing.assert_array_equal(cols, [0, 1, 2, 3, 4])
     np.testing.assert_allclose(H, np.hstack([Hx, Hm]))
+
+
+# --- online (step by step, for closed loop) ---------------------------------------------------
+@pytest.mark.parametrize("kind", ["ekf_slam", "dead_reckoning"])
+@pytest.mark.parametrize("hide", [False, True])
+def test_online_baseline_step_by_step_equals_the_batch_runner(kind, hide):
+    from hybridslam.estimators import online_estimator
+
+    ep = _episode(5, hide=hide)
+    spec = {"kind": kind, "association": "unknown" if hide else "known"}
+    batch = run_variant(ep, spec, seed=0)
+    online = online_estimator(spec, ep.initial_pose, ep.odometry_cov, ep.observation_cov)
+    z = np.stack([ep.obs_range, ep.obs_bearing], axis=1)
+    seen = []
+    for k in range(ep.n_steps):
+        online.advance(ep.odometry[k : k + 1], ep.control_dt[k : k + 1])
+        rows = np.flatnonzero(ep.obs_step == k)
+        if len(rows):
+            online.observe(k, z[rows], ep.obs_id[rows])
+        if k % 50 == 0:
+            seen.append(online.pose_estimate())
+    res = online.finish(0.0, ep.obs_true_id)
+    # step by step the cumulative sums associate differently from the blocks: round-off only
+    np.testing.assert_allclose(res.pose_mean, batch.pose_mean, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(res.pose_cov, batch.pose_cov, rtol=1e-7, atol=1e-12)
+    np.testing.assert_array_equal(res.landmark_ids, batch.landmark_ids)
+    np.testing.assert_allclose(res.landmark_mean, batch.landmark_mean, rtol=1e-9, atol=1e-9)
+    np.testing.assert_allclose(np.asarray(seen), batch.pose_mean[::50], rtol=1e-9, atol=1e-9)
+    ids, mean, cov = online.map_estimate()
+    np.testing.assert_array_equal(ids, batch.landmark_ids)
+    assert cov.shape == (len(ids), 2, 2) and np.all(np.linalg.eigvalsh(cov) > 0)
+    if hide:
+        assert res.extras["ids_are_slots"]
+        assert res.extras["association_error_rate"] == batch.extras["association_error_rate"]
+
+
+def test_smoothing_cannot_run_online():
+    from hybridslam.estimators import online_estimator
+
+    with pytest.raises(ConfigError, match="step by step"):
+        online_estimator({"kind": "smoothing"}, np.zeros(3), np.eye(2), np.eye(2))

@@ -52,10 +52,13 @@ def test_truth_steered_navigation_reaches_every_goal_without_contact(tmp_path, s
 
 
 @pytest.mark.sim
-def test_estimate_steered_short_episode_metrics_match_the_contact_log(tmp_path):
-    m = _run(tmp_path, "seed=2", "world.seed=2", "variant=fastslam1", "variant.particles=10",
+@pytest.mark.parametrize("variant", [["variant=fastslam1", "variant.particles=10"],
+                                     ["variant=ekf_slam"], ["variant=dead_reckoning"]],
+                         ids=lambda v: v[0][8:])
+def test_estimate_steered_short_episode_metrics_match_the_contact_log(tmp_path, variant):
+    m = _run(tmp_path, "seed=2", "world.seed=2", *variant,
              "sim.steer_by=estimate", "task.time_limit_s=25", "planner.iterations=300")
-    assert m["steer_by"] == "estimate"
+    assert m["steer_by"] == "estimate" and m["variant"] == variant[0][8:]
     assert m["sim_time_s"] <= 25.0 + 1e-9
     dt = 1.0 / 40
     # the contact log is the simulator's: steps in contact = landmark_contacts
@@ -126,3 +129,15 @@ def test_the_animation_draws_the_planner_obstacles_and_plans(tmp_path):
     assert (tmp_path / "animation.gif").stat().st_size > 0
     plans = json.loads((tmp_path / "plans.json").read_text())["plans"]
     assert len(plans) >= 1 and m["replans"] >= 0
+
+
+def test_the_navigation_preset_composes_for_all_six_estimators():
+    with initialize_config_dir(version_base="1.3", config_dir=str(CONF)):
+        base = compose("config", overrides=["+experiment=navigation"], return_hydra_config=True)
+    variants = base.hydra.sweeper.params.variant.split(",")
+    assert set(variants) == {"fastslam1", "fastslam2", "ga_pso_fastslam", "ga_pso_fastslam_c",
+                             "ekf_slam", "dead_reckoning"}
+    for v in variants:
+        over = ["+experiment=navigation", f"variant={v}", "seed=100"]
+        s = build_settings(compose_cfg(*over), over)
+        assert s.sim.steer_by == "estimate" and s.task is not None and s.world.name == "forest"

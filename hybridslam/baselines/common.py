@@ -4,6 +4,7 @@ comparison of a run with a reference run where no truth exists."""
 
 from __future__ import annotations
 
+import time
 from collections.abc import Mapping
 
 import numpy as np
@@ -51,23 +52,101 @@ def initial_pose_cov(spec: Mapping, where: str = "variant") -> np.ndarray:
     return np.diag(np.square(std))
 
 
-def associating_setup(spec: Mapping, episode, where: str = "variant"):
-    """The checks and choices every associating baseline starts with.
+def online_setup(spec: Mapping, odometry_cov, observation_cov, where: str = "variant"):
+    """The checks and choices every associating baseline starts with, given the nominal
+    covariances (2, 2) (the episode's, or a simulator's in closed loop).
 
-    Returns ``(spec, odometry_cov, observation_cov, unknown, association_options)``, where
-    ``unknown`` says whether the baseline must associate the observations itself; known
-    association on an episode with hidden ids (``obs_id`` -1) is a ConfigError.
+    Returns ``(spec, odometry_cov, observation_cov, unknown, association_options)``, the
+    covariances after the variant's own keys (:func:`hybridslam.noise.resolve_estimator_noise`)
+    and ``unknown`` whether the baseline must associate the observations itself.
     """
     from ..association import association_options
 
     spec = check_spec(spec, COMMON_KEYS | ASSOCIATION_KEYS, where)
-    odo_cov, obs_cov = assumed_noise(spec, episode, where)
+    odo_cov, obs_cov = resolve_estimator_noise(spec, odometry_cov, observation_cov, where)
     unknown = spec.get("association", "known") == "unknown"
     options = association_options(spec.get("association_options"), f"{where}.association_options")
-    if not unknown and np.any(episode.obs_id < 0):
+    return spec, odo_cov, obs_cov, unknown, options
+
+
+def associating_setup(spec: Mapping, episode, where: str = "variant"):
+    """:func:`online_setup` with the episode's covariances; known association on an episode
+    with hidden ids (``obs_id`` -1) is a ConfigError."""
+    out = online_setup(spec, episode.odometry_cov, episode.observation_cov, where)
+    if not out[3] and np.any(episode.obs_id < 0):
         raise ConfigError(f"{where}: the episode has observations with unknown association "
                           "(obs_id -1); use association: unknown")
-    return spec, odo_cov, obs_cov, unknown, options
+    return out
+
+
+class OnlineBaseline:
+    """A single-hypothesis estimator driven one control block at a time, as
+    :class:`hybridslam.runner.OnlineRun` drives a particle filter: ``advance(odometry, dt,
+    cov_scale)``, ``observe(step, z, ids)``, ``pose_estimate()``, ``map_estimate()`` and
+    ``finish(total_wall_s, obs_true_id)``. Subclasses write ``_advance``, ``_observe``,
+    ``pose_estimate``, ``map_estimate`` and ``_path``; the time spent in ``advance`` and
+    ``observe`` is the filter time.
+
+    ``_observe(step, z, ids, rows)`` gets the scan's episode rows ``rows`` (for unknown
+    association, whose statistics score the association by observation row).
+    """
+
+    kind = "baseline"
+
+    def __init__(self, spec: Mapping, initial_pose, odometry_cov, observation_cov,
+                 where: str = "variant"):
+        self.spec, self.odometry_cov, self.observation_cov, self.unknown, self.options = (
+            online_setup(spec, odometry_cov, observation_cov, where))
+        self.initial_cov = initial_pose_cov(self.spec, where)
+        self.initial_pose = np.asarray(initial_pose, dtype=float).copy()
+        self.epoch_step: list[int] = []
+        self.scan_rows: list[np.ndarray] = []
+        self.filter_wall_s = 0.0
+        self._n_obs = 0
+        self._extras: dict = {}
+        from ..association import UnknownAssociation
+
+        self.tracker = UnknownAssociation(self.options)  # the scans' slots, for the statistics
+
+    def advance(self, odometry, dt, cov_scale=None) -> None:
+        """Move through ``B`` control steps (B, 2) [m/s, rad/s], (B,) [s]; ``cov_scale`` (B,)
+        or None a factor on each step's odometry covariance."""
+        t0 = time.perf_counter()
+        if len(dt):
+            self._advance(np.asarray(odometry, dtype=float).reshape(-1, 2),
+                          np.asarray(dt, dtype=float).reshape(-1),
+                          None if cov_scale is None else np.asarray(cov_scale, dtype=float))
+        self.filter_wall_s += time.perf_counter() - t0
+
+    def observe(self, step: int, z, ids) -> None:
+        """The scan (J, 2) [m, rad] with ids (J,) (-1 unknown) taken after step ``step``."""
+        t0 = time.perf_counter()
+        z = np.asarray(z, dtype=float).reshape(-1, 2)
+        rows = self._n_obs + np.arange(len(z))
+        self._n_obs += len(z)
+        if not self.unknown and np.any(np.asarray(ids) < 0):
+            raise ConfigError(f"{self.kind}: observations with unknown association (id -1); "
+                              "use association: unknown")
+        self.epoch_step.append(int(step))
+        self._observe(int(step), z, np.asarray(ids, dtype=np.int64), rows)
+        if self.unknown:
+            self.scan_rows.append(rows)
+        self.filter_wall_s += time.perf_counter() - t0
+
+    def finish(self, total_wall_s: float = 0.0, obs_true_id=None, seed: int = 0) -> RunResult:
+        """The run's :class:`RunResult`; ``obs_true_id`` (J_total,) scores an unknown
+        association (``extras``)."""
+        poses, covs = self._path()
+        ids, mean, cov = self.map_estimate()
+        extras = dict(self._extras)
+        if self.unknown:
+            extras["ids_are_slots"] = True
+            if obs_true_id is not None:
+                extras.update(self.tracker.statistics(0, self.scan_rows, np.asarray(obs_true_id),
+                                                      np.ones(len(ids), dtype=bool)))
+        return baseline_result(self.spec.get("name", self.kind), seed, poses, covs,
+                               self.epoch_step, ids, mean, cov, self.filter_wall_s,
+                               total_wall_s, extras)
 
 
 def scan_bounds(obs_step):

@@ -24,21 +24,12 @@ import time
 
 import numpy as np
 
-from ..association import (
-    UnknownAssociation,
-    compatibility,
-    greedy_assign,
-)
+from ..association import compatibility, greedy_assign
 from ..gaussian import sandwich
 from ..models.motion import motion_jacobians, propagate_block
 from ..models.observation import inverse_observation, inverse_observation_jacobian
 from ..readings import episode_cov_scale
-from .common import (
-    associating_setup,
-    baseline_result,
-    initial_pose_cov,
-    scan_bounds,
-)
+from .common import OnlineBaseline, associating_setup, scan_bounds
 
 
 def motion_covariance_path(before, odometry, dt, odometry_cov, initial_cov=None, cov_scale=None):
@@ -118,59 +109,92 @@ def place_landmark(pose, pose_cov, z, observation_cov):
     return mean, Gx @ pose_cov @ Gx.T + Gz @ observation_cov @ Gz.T
 
 
-def run_dead_reckoning(episode, spec, seed: int = 0):
-    """``kind: dead_reckoning`` -> :class:`~hybridslam.result.RunResult` (see module doc)."""
-    t_start = time.perf_counter()
-    spec, odo_cov, obs_cov, unknown, options = associating_setup(spec, episode)
-    t0 = time.perf_counter()
-    poses, covs = dead_reckoning(episode.initial_pose, episode.odometry, episode.control_dt,
-                                 odo_cov, initial_pose_cov(spec), episode_cov_scale(episode))
-    z = np.stack([episode.obs_range, episode.obs_bearing], axis=1)
-    means, lm_covs, ids = [], [], []
-    slot_of_id: dict[int, int] = {}
-    tracker = UnknownAssociation(options)
-    scan_rows, epoch_step = [], []
-    for k, lo, hi in scan_bounds(episode.obs_step):
-        epoch_step.append(k)
-        if not unknown:
-            for row in range(lo, hi):
-                lid = int(episode.obs_id[row])
-                if lid not in slot_of_id:
-                    slot_of_id[lid] = len(means)
-                    mean, cov = place_landmark(poses[k], covs[k], z[row], obs_cov)
-                    means.append(mean)
-                    lm_covs.append(cov)
-                    ids.append(lid)
-            continue
-        zs = z[lo:hi]
-        n = len(means)
-        mu = np.asarray(means).reshape(1, n, 2)
-        S = np.asarray(lm_covs).reshape(1, n, 2, 2)
-        d2, ll = compatibility(poses[k][None], zs, mu, S, np.ones((1, n), bool), obs_cov,
-                               covs[k][None])
+class OnlineDeadReckoning(OnlineBaseline):
+    """Dead reckoning driven block by block (:class:`~.common.OnlineBaseline`): the pose and
+    its covariance follow :func:`dead_reckoning` from the last block's end; a scan places the
+    landmarks it sees for the first time from the pose of its step (any step advanced so far).
+
+    Parameters: as :class:`~.ekf_slam.OnlineEKFSLAM`.
+    """
+
+    kind = "dead_reckoning"
+
+    def __init__(self, spec, initial_pose, odometry_cov, observation_cov, where="variant"):
+        super().__init__(spec, initial_pose, odometry_cov, observation_cov, where)
+        self._poses: list[np.ndarray] = []
+        self._pose_covs: list[np.ndarray] = []
+        self._joined = (np.zeros((0, 3)), np.zeros((0, 3, 3)))
+        self.means: list[np.ndarray] = []
+        self.covs: list[np.ndarray] = []
+        self.ids: list[int] = []
+        self._slot_of_id: dict[int, int] = {}
+
+    def _advance(self, odometry, dt, cov_scale):
+        if self._poses:
+            x0, cov0 = self._poses[-1][-1], self._pose_covs[-1][-1]
+        else:
+            x0, cov0 = self.initial_pose, self.initial_cov
+        poses, covs = dead_reckoning(x0, odometry, dt, self.odometry_cov, cov0, cov_scale)
+        self._poses.append(poses)
+        self._pose_covs.append(covs)
+
+    def _path(self):
+        if len(self._poses) > 1 or (self._poses and len(self._joined[0]) != len(self._poses[0])):
+            self._joined = (np.concatenate(self._poses), np.concatenate(self._pose_covs))
+            self._poses, self._pose_covs = [self._joined[0]], [self._joined[1]]
+        return self._joined
+
+    def _place(self, pose, pose_cov, z, key):
+        mean, cov = place_landmark(pose, pose_cov, z, self.observation_cov)
+        self.means.append(mean)
+        self.covs.append(cov)
+        self.ids.append(key)
+
+    def _observe(self, step, z, ids, rows):
+        poses, pose_covs = self._path()
+        pose, pose_cov = poses[step], pose_covs[step]
+        if not self.unknown:
+            for j, lid in enumerate(ids.tolist()):
+                if lid not in self._slot_of_id:
+                    self._slot_of_id[lid] = len(self.means)
+                    self._place(pose, pose_cov, z[j], lid)
+            return
+        options, n = self.options, len(self.means)
+        mu = np.asarray(self.means).reshape(1, n, 2)
+        S = np.asarray(self.covs).reshape(1, n, 2, 2)
+        d2, ll = compatibility(pose[None], z, mu, S, np.ones((1, n), bool),
+                               self.observation_cov, pose_cov[None])
         assigned = greedy_assign(ll, d2 <= options.gate_d2)[0]
-        least = d2[0].min(axis=1) if n else np.full(len(zs), np.inf)
+        least = d2[0].min(axis=1) if n else np.full(len(z), np.inf)
         new = (assigned < 0) & (least > options.new_landmark_d2)
         slots = assigned.copy()
         for j in np.flatnonzero(new):
-            slots[j] = len(means)
-            mean, cov = place_landmark(poses[k], covs[k], zs[j], obs_cov)
-            means.append(mean)
-            lm_covs.append(cov)
-            ids.append(slots[j])
+            slots[j] = len(self.means)
+            self._place(pose, pose_cov, z[j], int(slots[j]))
         used = slots >= 0
-        tracker.records.append((np.where(used, slots, 0)[None], used[None], new[None],
-                                np.zeros(1, dtype=np.int64)))
-        scan_rows.append(np.arange(lo, hi))
-    wall = time.perf_counter() - t0
-    extras = {}
-    if unknown:
-        extras["ids_are_slots"] = True
-        if episode.obs_true_id is not None:
-            extras.update(tracker.statistics(0, scan_rows, episode.obs_true_id,
-                                             np.ones(len(means), dtype=bool)))
-    return baseline_result(
-        spec.get("name", "dead_reckoning"), seed, poses, covs, epoch_step, ids, means, lm_covs,
-        wall, time.perf_counter() - t_start, extras,
-    )
+        self.tracker.records.append((np.where(used, slots, 0)[None], used[None], new[None],
+                                     np.zeros(1, dtype=np.int64)))
 
+    def pose_estimate(self) -> np.ndarray:
+        """(3,) [m, m, rad] the pose after the last step advanced."""
+        return (self._poses[-1][-1] if self._poses else self.initial_pose).copy()
+
+    def map_estimate(self):
+        """``ids (L,), mean (L, 2) [m], cov (L, 2, 2) [m^2]`` of the placed landmarks."""
+        n = len(self.means)
+        return (np.asarray(self.ids, dtype=np.int64), np.asarray(self.means).reshape(n, 2),
+                np.asarray(self.covs).reshape(n, 2, 2))
+
+
+def run_dead_reckoning(episode, spec, seed: int = 0):
+    """``kind: dead_reckoning`` -> :class:`~hybridslam.result.RunResult` (see module doc): the
+    whole path in one block (the closed form has no loop over steps), then every scan."""
+    t_start = time.perf_counter()
+    associating_setup(spec, episode)  # the episode's ids against the variant's association
+    dr = OnlineDeadReckoning(spec, episode.initial_pose, episode.odometry_cov,
+                             episode.observation_cov)
+    dr.advance(episode.odometry, episode.control_dt, episode_cov_scale(episode))
+    z = np.stack([episode.obs_range, episode.obs_bearing], axis=1)
+    for k, lo, hi in scan_bounds(episode.obs_step):
+        dr.observe(k, z[lo:hi], episode.obs_id[lo:hi])
+    return dr.finish(time.perf_counter() - t_start, episode.obs_true_id, seed)

@@ -35,7 +35,7 @@ import time
 import numpy as np
 
 from ..angles import wrap_angle
-from ..association import UnknownAssociation, greedy_assign
+from ..association import greedy_assign
 from ..gaussian import inv2, log_gaussian_2d, mahalanobis2_2d, sandwich
 from ..models.motion import propagate_block
 from ..models.observation import (
@@ -46,12 +46,7 @@ from ..models.observation import (
     predict_observation,
 )
 from ..readings import episode_cov_scale
-from .common import (
-    associating_setup,
-    baseline_result,
-    initial_pose_cov,
-    scan_bounds,
-)
+from .common import OnlineBaseline, associating_setup, scan_bounds
 from .dead_reckoning import motion_covariance_path
 
 
@@ -134,37 +129,39 @@ def ekf_compatibility(x, P, z, observation_cov):
     return mahalanobis2_2d(nu, S)[None], log_gaussian_2d(nu, S)[None]
 
 
-# --- the runner -----------------------------------------------------------------------------
-def run_ekf_slam(episode, spec, seed: int = 0):
-    """``kind: ekf_slam`` -> :class:`~hybridslam.result.RunResult` (see the module doc)."""
-    t_start = time.perf_counter()
-    spec, odo_cov, obs_cov, unknown, options = associating_setup(spec, episode)
-    t0 = time.perf_counter()
-    z_all = np.stack([episode.obs_range, episode.obs_bearing], axis=1)
-    x = np.asarray(episode.initial_pose, dtype=float).copy()
-    P = initial_pose_cov(spec)  # the initial belief (variant key initial_pose_std)
-    scale = episode_cov_scale(episode)  # bridged odometry steps, or None
-    slot_ids: list[int] = []
-    slot_of_id: dict[int, int] = {}
-    means, covs = [], []
-    tracker, scan_rows, epoch_step = UnknownAssociation(options), [], []
-    nxt = 0
+# --- the estimator, one block at a time ----------------------------------------------------
+class OnlineEKFSLAM(OnlineBaseline):
+    """EKF-SLAM driven block by block (:class:`~.common.OnlineBaseline`): in closed loop one
+    control step at a time, in :func:`run_ekf_slam` one block between two scans at a time.
 
-    def advance(stop):
-        nonlocal x, P, nxt
-        if stop > nxt:
-            x, P, path, pcov = ekf_predict(x, P, episode.odometry[nxt:stop],
-                                           episode.control_dt[nxt:stop], odo_cov,
-                                           None if scale is None else scale[nxt:stop])
-            means.append(path)
-            covs.append(pcov)
-            nxt = stop
+    Parameters
+    ----------
+    spec : the variant mapping (``kind: ekf_slam``)
+    initial_pose : (3,) [m, m, rad]
+    odometry_cov, observation_cov : (2, 2) nominal covariances; the variant's keys apply on top
+    """
 
-    for k, lo, hi in scan_bounds(episode.obs_step):
-        advance(k + 1)
-        epoch_step.append(k)
-        z = z_all[lo:hi]
-        if unknown:
+    kind = "ekf_slam"
+
+    def __init__(self, spec, initial_pose, odometry_cov, observation_cov, where="variant"):
+        super().__init__(spec, initial_pose, odometry_cov, observation_cov, where)
+        self.x = self.initial_pose.copy()
+        self.P = self.initial_cov.copy()  # the initial belief (variant key initial_pose_std)
+        self.slot_ids: list[int] = []
+        self._slot_of_id: dict[int, int] = {}
+        self._means: list[np.ndarray] = []
+        self._covs: list[np.ndarray] = []
+
+    def _advance(self, odometry, dt, cov_scale):
+        self.x, self.P, path, pcov = ekf_predict(self.x, self.P, odometry, dt,
+                                                 self.odometry_cov, cov_scale)
+        self._means.append(path)
+        self._covs.append(pcov)
+
+    def _observe(self, step, z, ids, rows):
+        x, P, obs_cov = self.x, self.P, self.observation_cov
+        if self.unknown:
+            options = self.options
             d2, ll = ekf_compatibility(x, P, z, obs_cov)
             assigned = greedy_assign(ll, d2 <= options.gate_d2)[0]
             least = d2[0].min(axis=1) if d2.shape[2] else np.full(len(z), np.inf)
@@ -174,36 +171,67 @@ def run_ekf_slam(episode, spec, seed: int = 0):
                 if assigned[j] >= 0:
                     x, P, _, _ = ekf_update(x, P, z[j], assigned[j], obs_cov)
                 elif new[j]:
-                    slots[j] = len(slot_ids)
-                    slot_ids.append(int(slots[j]))
+                    slots[j] = len(self.slot_ids)
+                    self.slot_ids.append(int(slots[j]))
                     x, P = ekf_augment(x, P, z[j], obs_cov)
             used = slots >= 0
-            tracker.records.append((np.where(used, slots, 0)[None], used[None], new[None],
-                                    np.zeros(1, dtype=np.int64)))
-            scan_rows.append(np.arange(lo, hi))
+            self.tracker.records.append((np.where(used, slots, 0)[None], used[None], new[None],
+                                         np.zeros(1, dtype=np.int64)))
         else:
-            for j, lid in enumerate(episode.obs_id[lo:hi].tolist()):
-                if lid in slot_of_id:
-                    x, P, _, _ = ekf_update(x, P, z[j], slot_of_id[lid], obs_cov)
+            for j, lid in enumerate(ids.tolist()):
+                if lid in self._slot_of_id:
+                    x, P, _, _ = ekf_update(x, P, z[j], self._slot_of_id[lid], obs_cov)
                 else:
-                    slot_of_id[lid] = len(slot_ids)
-                    slot_ids.append(lid)
+                    self._slot_of_id[lid] = len(self.slot_ids)
+                    self.slot_ids.append(lid)
                     x, P = ekf_augment(x, P, z[j], obs_cov)
-        means[-1][-1] = x[:3]
-        covs[-1][-1] = P[:3, :3]
+        self.x, self.P = x, P
+        if self._means:  # the scan's step is the block's last: its pose is the updated one
+            self._means[-1][-1] = x[:3]
+            self._covs[-1][-1] = P[:3, :3]
+
+    def pose_estimate(self) -> np.ndarray:
+        """(3,) [m, m, rad] the current pose."""
+        return self.x[:3].copy()
+
+    def map_estimate(self):
+        """``ids (L,), mean (L, 2) [m], cov (L, 2, 2) [m^2]`` of the mapped landmarks (slot
+        numbers as ids with unknown association)."""
+        n_lm = len(self.slot_ids)
+        idx = 3 + 2 * np.arange(n_lm)
+        P = self.P
+        cov = np.stack([P[idx, idx], P[idx, idx + 1], P[idx + 1, idx], P[idx + 1, idx + 1]], -1)
+        return (np.asarray(self.slot_ids, dtype=np.int64), self.x[3:].reshape(n_lm, 2).copy(),
+                cov.reshape(n_lm, 2, 2))
+
+    def _path(self):
+        self._extras["state_dim"] = int(self.x.shape[0])
+        if not self._means:
+            return np.zeros((0, 3)), np.zeros((0, 3, 3))
+        return np.concatenate(self._means), np.concatenate(self._covs)
+
+
+# --- the runner -----------------------------------------------------------------------------
+def run_ekf_slam(episode, spec, seed: int = 0):
+    """``kind: ekf_slam`` -> :class:`~hybridslam.result.RunResult` (see the module doc): one
+    :class:`OnlineEKFSLAM` block between two scans at a time."""
+    t_start = time.perf_counter()
+    associating_setup(spec, episode)  # the episode's ids against the variant's association
+    ekf = OnlineEKFSLAM(spec, episode.initial_pose, episode.odometry_cov,
+                        episode.observation_cov)
+    z_all = np.stack([episode.obs_range, episode.obs_bearing], axis=1)
+    scale = episode_cov_scale(episode)  # bridged odometry steps, or None
+    nxt = 0
+
+    def advance(stop):
+        nonlocal nxt
+        if stop > nxt:
+            ekf.advance(episode.odometry[nxt:stop], episode.control_dt[nxt:stop],
+                        None if scale is None else scale[nxt:stop])
+            nxt = stop
+
+    for k, lo, hi in scan_bounds(episode.obs_step):
+        advance(k + 1)
+        ekf.observe(k, z_all[lo:hi], episode.obs_id[lo:hi])
     advance(episode.n_steps)
-    wall = time.perf_counter() - t0
-    n_lm = len(slot_ids)
-    idx = 3 + 2 * np.arange(n_lm)
-    lm_cov = np.stack([P[idx, idx], P[idx, idx + 1], P[idx + 1, idx], P[idx + 1, idx + 1]], -1)
-    extras = {"state_dim": int(x.shape[0])}
-    if unknown:
-        extras["ids_are_slots"] = True
-        if episode.obs_true_id is not None:
-            extras.update(tracker.statistics(0, scan_rows, episode.obs_true_id,
-                                             np.ones(n_lm, dtype=bool)))
-    return baseline_result(
-        spec.get("name", "ekf_slam"), seed, np.concatenate(means), np.concatenate(covs),
-        epoch_step, slot_ids, x[3:].reshape(n_lm, 2), lm_cov.reshape(n_lm, 2, 2), wall,
-        time.perf_counter() - t_start, extras,
-    )
+    return ekf.finish(time.perf_counter() - t_start, episode.obs_true_id, seed)

@@ -53,6 +53,7 @@ from hybridslam.config import FIELDS as FILTER_FIELDS
 from hybridslam.config import FilterConfig
 from hybridslam.datasets import DATASETS
 from hybridslam.errors import ConfigError
+from hybridslam.estimators import ONLINE_BASELINES
 from hybridslam.readings import INVALID_READINGS
 from hybridslam.resampling import get_resampler
 from hybridslam.variants import filter_config_from_mapping
@@ -343,8 +344,10 @@ def _build_settings(cfg, overrides: list) -> Settings:
             raise ConfigError("sensor.association=unknown hides the landmark ids, but "
                               "variant.association=known needs them; set "
                               "variant.association=unknown")
-        if sim.steer_by == "estimate" and filter_config is None:
-            raise ConfigError(f"sim.steer_by=estimate needs a particle-filter variant, not "
+        if sim.steer_by == "estimate" and filter_config is None and (
+                variant.get("kind") not in ONLINE_BASELINES):
+            raise ConfigError(f"sim.steer_by=estimate needs an estimator that runs step by "
+                              f"step (a particle filter, {', '.join(ONLINE_BASELINES)}), not "
                               f"variant.kind={variant.get('kind')!r}")
     settings = Settings(
         seed=seed,

@@ -108,7 +108,9 @@ def _simulate(s, collect, filter_seed):
     estimator = None
     if closed:
         _, (odo_cov, obs_cov), _ = assumed_noise(s)
-        estimator = ClosedLoopEstimator(s.filter_config, s.world.start_pose, odo_cov, obs_cov,
+        # a baseline (no filter_config) applies its variant's noise keys itself
+        variant = s.filter_config if s.filter_config is not None else s.variant
+        estimator = ClosedLoopEstimator(variant, s.world.start_pose, odo_cov, obs_cov,
                                         filter_seed, collect=collect)
     navigator, sim_cfg = None, s.sim
     if s.task is not None:  # task=navigate (testbed/app/navigation.py)

@@ -1,5 +1,6 @@
 """The estimator interface of :func:`testbed.sim.simulate.simulate` (closed loop), and its
-adapter around the library's online particle filter.
+adapter around the library's online estimators (:func:`hybridslam.estimators.online_estimator`:
+the particle filters, EKF-SLAM and dead reckoning).
 
 Every control step the simulator calls ``predict(odometry_row, dt)``; after a scan that saw
 something, ``update(obs_range, obs_bearing, obs_id)``; when ``sim.steer_by == "estimate"``,
@@ -9,11 +10,12 @@ has it, is called once with the settled pose before step 0.
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from hybridslam.runner import OnlineRun
+from hybridslam.estimators import online_estimator
 
 __all__ = ["Estimator", "ClosedLoopEstimator"]
 
@@ -34,7 +36,8 @@ class Estimator(Protocol):
 
 
 class ClosedLoopEstimator:
-    """An :class:`Estimator` around a :class:`~hybridslam.runner.OnlineRun`.
+    """An :class:`Estimator` around an online estimator of the library (an
+    :class:`~hybridslam.runner.OnlineRun`, or an online EKF-SLAM or dead reckoning).
 
     The filter starts at ``initial_pose``; if the simulator calls ``start(pose)`` with the
     settled pose before step 0, it starts there instead, so that a replay of the episode (which
@@ -42,9 +45,11 @@ class ClosedLoopEstimator:
 
     Parameters
     ----------
-    config : hybridslam.config.FilterConfig
+    config : a :class:`hybridslam.config.FilterConfig`, or a baseline's variant mapping
+        (``kind: ekf_slam`` or ``dead_reckoning``)
     initial_pose : (3,) [m, m, rad]
-    odometry_cov, observation_cov : (2, 2) what the filter assumes (after the variant's scales)
+    odometry_cov, observation_cov : (2, 2) what the estimator assumes (a particle filter's after
+        the variant's scales; a baseline applies its variant's keys itself)
     seed : the filter's seed
     """
 
@@ -54,7 +59,7 @@ class ClosedLoopEstimator:
         self._args = (config, odometry_cov, observation_cov, int(seed))
         self._collect = list(collect)
         self._initial_pose = np.asarray(initial_pose, dtype=float)
-        self.online: OnlineRun | None = None
+        self.online = None  # the online estimator, from start()
         self.step = -1
 
     @property
@@ -65,8 +70,8 @@ class ClosedLoopEstimator:
     def start(self, initial_pose) -> None:
         config, odo, obs, seed = self._args
         self._initial_pose = np.asarray(initial_pose, dtype=float)
-        self.online = OnlineRun(config, self._initial_pose, odo, obs, seed,
-                                collect=self._collect)
+        self.online = online_estimator(config, self._initial_pose, odo, obs, seed,
+                                       collect=self._collect)
         self.step = -1
 
     def predict(self, odometry_row, dt) -> None:
@@ -90,4 +95,7 @@ class ClosedLoopEstimator:
         association."""
         if self.online is None:
             self.start(self._initial_pose)
-        return self.online.finish(total_wall_s, obs_true_id=obs_true_id)
+        out = self.online.finish(total_wall_s, obs_true_id=obs_true_id)
+        if out.seed != self._args[3]:  # a baseline's result carries the run's seed too
+            out = dataclasses.replace(out, seed=self._args[3])
+        return out
