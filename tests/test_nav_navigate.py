@@ -59,6 +59,8 @@ def test_estimate_steered_short_episode_metrics_match_the_contact_log(tmp_path, 
     m = _run(tmp_path, "seed=2", "world.seed=2", *variant,
              "sim.steer_by=estimate", "task.time_limit_s=25", "planner.iterations=300")
     assert m["steer_by"] == "estimate" and m["variant"] == variant[0][8:]
+    # missed goals and contacts are the run's outcome, not an incomplete run
+    assert m["status"] == "complete" and m["incomplete_reasons"] == []
     assert m["sim_time_s"] <= 25.0 + 1e-9
     dt = 1.0 / 40
     # the contact log is the simulator's: steps in contact = landmark_contacts

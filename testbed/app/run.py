@@ -92,10 +92,12 @@ EXIT_INCOMPLETE = 3
 
 def incomplete_reasons(metrics: dict) -> list[str]:
     """Why a simulated run did not do what it was set to: a timeout before its waypoints, time
-    in contact with a landmark. Empty for a complete run (and for replays and datasets, whose
-    recorded outcome is the recording's)."""
+    in contact with a landmark. Empty for a complete run, for replays and datasets (whose
+    recorded outcome is the recording's) and for a navigation run (``task=navigate``), whose
+    missed goals and collisions are what it measures (goal_share, collision_events): leaving
+    such runs out of a report would keep only the estimators' successes."""
     reasons = []
-    if metrics.get("mode") != "simulate":
+    if metrics.get("mode") != "simulate" or "goals_total" in metrics:
         return reasons
     if metrics.get("waypoints_reached") is False:
         reasons.append(f"timed out (sim.max_duration_s) after {metrics.get('waypoints_visited')} "
