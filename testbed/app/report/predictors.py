@@ -1,0 +1,113 @@
+"""Does accuracy or consistency predict how well an estimator navigates? (docs/navigation.md)
+
+    python -m testbed.app.report.predictors SWEEP_DIR [SWEEP_DIR ...]
+
+For every navigation outcome (goal share, collisions, time in contact, minimum clearance, path
+length ratio) and every candidate predictor (pose RMSE, landmark RMSE, median NEES), the
+Spearman rank correlation over the runs, and the same *within* each condition (one forest and
+noise seed, every estimator driving it): the mean over conditions of Kendall's tau between the
+estimators' predictor and their outcome, with a sign test of how many conditions agree. The
+within-condition number answers the question on equal terms: on the same forest, does the more
+accurate (or the more consistent) estimator get there more safely?
+
+NEES enters as ``|log NEES - log 2|``, its distance from the value a consistent 2-D position
+estimate has (an NEES far below 2 is as wrong as one far above).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from collections import defaultdict
+from pathlib import Path
+
+import numpy as np
+from scipy import stats
+
+from hybridslam.errors import HybridSlamError
+
+from .runs import load_runs
+
+OUTCOMES = ("goal_share", "collision_events", "contact_time_s", "min_clearance_m",
+            "path_length_ratio")
+PREDICTORS = ("rmse_pose_m", "rmse_landmarks_m", "nees_inconsistency")
+
+
+def _value(m: dict, key: str) -> float:
+    if key == "nees_inconsistency":
+        nees = m.get("nees_position_median", m.get("nees_pose_median"))
+        if nees is None or not nees > 0:
+            return math.nan
+        return abs(math.log(nees) - math.log(2.0))
+    v = m.get(key)
+    return math.nan if v is None else float(v)
+
+
+def _condition(run) -> str:
+    """The run's condition: its overrides without the variant (and filter seed)."""
+    keep = sorted(o for o in run.overrides if not o.split("=", 1)[0].lstrip("+") in
+                  ("variant", "filter_seed"))
+    return " ".join(keep) or str(run.metrics.get("condition_key"))
+
+
+def predictor_table(folders) -> list[dict]:
+    """One row per (outcome, predictor): pooled Spearman rho and p, mean within-condition
+    Kendall tau, the conditions where tau > 0 and < 0, and the sign test's p."""
+    runs = load_runs(folders)  # no run at all is a ReportError naming the folder
+    by_condition = defaultdict(list)
+    for r in runs:
+        by_condition[_condition(r)].append(r.metrics)
+    rows = []
+    for out in OUTCOMES:
+        for pred in PREDICTORS:
+            x = np.array([_value(r.metrics, pred) for r in runs])
+            y = np.array([_value(r.metrics, out) for r in runs])
+            ok = np.isfinite(x) & np.isfinite(y)
+            varies = ok.sum() > 2 and np.ptp(x[ok]) > 0 and np.ptp(y[ok]) > 0
+            rho, p = stats.spearmanr(x[ok], y[ok]) if varies else (math.nan, math.nan)
+            taus = []
+            for ms in by_condition.values():
+                xs = np.array([_value(m, pred) for m in ms])
+                ys = np.array([_value(m, out) for m in ms])
+                good = np.isfinite(xs) & np.isfinite(ys)
+                if good.sum() > 2 and np.ptp(xs[good]) > 0 and np.ptp(ys[good]) > 0:
+                    taus.append(stats.kendalltau(xs[good], ys[good])[0])
+            taus = np.array(taus)
+            pos, neg = int(np.sum(taus > 0)), int(np.sum(taus < 0))
+            sign_p = (stats.binomtest(pos, pos + neg).pvalue if pos + neg else math.nan)
+            rows.append({"outcome": out, "predictor": pred, "runs": int(ok.sum()),
+                         "spearman_rho": float(rho), "spearman_p": float(p),
+                         "conditions": len(taus),
+                         "kendall_tau_mean": float(np.mean(taus)) if len(taus) else math.nan,
+                         "tau_pos": pos, "tau_neg": neg, "sign_p": float(sign_p)})
+    return rows
+
+
+def markdown(rows) -> str:
+    lines = ["| outcome | predictor | runs | Spearman rho (p) | conditions | mean Kendall tau "
+             "within a condition | tau > 0 / < 0 | sign test p |",
+             "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['outcome']} | {r['predictor']} | {r['runs']} | "
+                     f"{r['spearman_rho']:+.2f} ({r['spearman_p']:.2g}) | {r['conditions']} | "
+                     f"{r['kendall_tau_mean']:+.2f} | {r['tau_pos']} / {r['tau_neg']} | "
+                     f"{r['sign_p']:.2g} |")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m testbed.app.report.predictors",
+                                     description=__doc__.split("\n")[0])
+    parser.add_argument("folders", type=Path, nargs="+", metavar="SWEEP_DIR")
+    args = parser.parse_args(argv)
+    try:
+        sys.stdout.write(markdown(predictor_table(args.folders)))
+    except HybridSlamError as err:
+        print(f"predictors: error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
