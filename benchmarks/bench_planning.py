@@ -1,18 +1,28 @@
 """Planning time per replan and the total navigation overhead of a run.
 
-    python benchmarks/bench_planning.py [--seeds 3] [--planner rrtstar] [--steer truth]
+    python benchmarks/bench_planning.py [--seeds 2] [--planner rrtstar]
+        [--closed-seeds 100 101] [--closed-variants fastslam1 ga_pso_fastslam]
 
-For each forest seed: one task=navigate run through the app (truth steering by default, the
-filter replayed after it), printing the run's wall time, the planning wall time (the
-navigator's, every replan plus the reference plans on the true map are timed separately),
-the number of replans, the mean and max time per replan, and planning's share of the run.
-Target (issue 10): planning adds less than 25 % to a navigation run's wall time at the
-default budget. Then the per-plan time of each planner on one fixed forest map.
+1. Truth steering: for forest seeds 0 .. seeds-1, one task=navigate run through the app (the
+   filter, FastSLAM 1.0 with 50 particles, replayed after it).
+2. Closed loop (the study's runs, conf/experiment/navigation.yaml): each of
+   ``--closed-variants`` steering by its own estimate, 50 particles, on the held-out forest
+   seeds ``--closed-seeds`` (world.seed = seed).
+
+Each row: the run's wall time, the planning wall time (the navigator's plans; the reference
+plans on the true map are not in it), the number of replans and why, the mean time per
+replan, and planning's share: ``planning / (run - planning)``, what planning adds to the run
+without it (the stricter reading of the target), and ``planning / run``. Target (issue 10):
+planning adds less than 25 % to a navigation run's wall time at the default budget, in closed
+loop too. Then the per-plan time of each planner on one fixed forest map. Absolute times move
+with the machine's load; the shares are ratios within one run.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
+import io
 import tempfile
 import time
 
@@ -28,36 +38,61 @@ from testbed.sim.robot import RobotConfig
 from testbed.sim.worlds import load_world
 
 
-def one_run(seed: int, planner: str, steer: str) -> dict:
+def one_run(seed: int, planner: str, steer: str, variant: str = "fastslam1") -> dict:
     overrides = ["world=forest", f"world.seed={seed}", f"seed={seed}", "task=navigate",
-                 f"planner={planner}", f"sim.steer_by={steer}", "variant=fastslam1",
+                 f"planner={planner}", f"sim.steer_by={steer}", f"variant={variant}",
                  "variant.particles=50", "plots=false", "progress=false"]
     with initialize_config_dir(version_base="1.3", config_dir=str(conf_dir()), job_name="b"):
         cfg = compose(config_name="config", overrides=overrides)
-    with tempfile.TemporaryDirectory() as tmp:
-        return run(cfg, tmp, overrides)
+    with tempfile.TemporaryDirectory() as tmp, contextlib.redirect_stdout(io.StringIO()):
+        return run(cfg, tmp, overrides)  # the run's own summary is not this table
+
+
+HEADER = (f"{'variant':<16} {'seed':>4} {'run s':>7} {'plan s':>7} {'replans':>7} "
+          f"{'mean ms':>8} {'adds':>6} {'of run':>6} {'goals':>5}  reasons")
+
+
+def row(variant: str, seed: int, m: dict) -> float:
+    """Print one run's row; returns what planning adds to the run."""
+    plan_s, run_s = m["planning_wall_s"], m["total_wall_s"]
+    adds = plan_s / (run_s - plan_s)  # what planning adds to the run without it
+    per = m["planning_wall_per_plan_s"] or 0.0
+    reasons = " ".join(f"{k}={v}" for k, v in m["replans_by_reason"].items())
+    print(f"{variant:<16} {seed:>4} {run_s:7.2f} {plan_s:7.2f} {m['replans']:7d} "
+          f"{1e3 * per:8.1f} {adds:6.1%} {plan_s / run_s:6.1%} "
+          f"{m['goals_reached']:>2}/{m['goals_total']}  {reasons}")
+    return adds
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--seeds", type=int, default=2, help="truth-steered forest seeds 0..n-1")
     ap.add_argument("--planner", default="rrtstar", choices=PLANNERS)
-    ap.add_argument("--steer", default="truth", choices=("truth", "estimate"))
+    ap.add_argument("--closed-seeds", type=int, nargs="*", default=[100, 101])
+    ap.add_argument("--closed-variants", nargs="*", default=["fastslam1", "ga_pso_fastslam"])
     args = ap.parse_args()
-    print(f"task=navigate on forest, planner {args.planner}, steer by {args.steer}")
-    print(f"{'seed':>4} {'run s':>7} {'plan s':>7} {'replans':>7} {'mean ms':>8} "
-          f"{'share':>6} {'goals':>5}")
-    shares = []
-    for seed in range(args.seeds):
-        m = one_run(seed, args.planner, args.steer)
-        plan_s, run_s = m["planning_wall_s"], m["total_wall_s"]
-        share = plan_s / (run_s - plan_s)  # what planning adds to the run without it
-        shares.append(share)
-        print(f"{seed:>4} {run_s:7.2f} {plan_s:7.2f} {m['replans']:7d} "
-              f"{1e3 * m['planning_wall_per_plan_s']:8.1f} {share:6.1%} "
-              f"{m['goals_reached']:>2}/{m['goals_total']}")
-    print(f"planning adds {np.mean(shares):.1%} (mean over seeds) to a run's wall time; "
-          f"target < 25 %")
+    print(f"task=navigate on forest, planner {args.planner}, default budget; "
+          f"adds = planning / (run - planning), of run = planning / run\n")
+    print("truth steering (fastslam1 replayed)")
+    print(HEADER)
+    truth = [row("fastslam1", seed, one_run(seed, args.planner, "truth"))
+             for seed in range(args.seeds)]
+    if truth:
+        print(f"truth steering: planning adds {np.mean(truth):.1%} (mean over seeds); "
+              f"target < 25 %")
+    closed = {}
+    if args.closed_seeds and args.closed_variants:
+        print("\nclosed loop (sim.steer_by=estimate, 50 particles)")
+        print(HEADER)
+        for variant in args.closed_variants:
+            closed[variant] = [row(variant, seed,
+                                   one_run(seed, args.planner, "estimate", variant))
+                               for seed in args.closed_seeds]
+        every = [a for v in closed.values() for a in v]
+        per_variant = ", ".join(f"{v} {np.mean(a):.1%}" for v, a in closed.items())
+        print(f"closed loop: planning adds {np.mean(every):.1%} (mean), {np.max(every):.1%} "
+              f"(worst run) to a run's wall time; per estimator: {per_variant}; "
+              f"target < 25 %: {'met' if np.max(every) < 0.25 else 'NOT met'}")
 
     w = load_world(world_path("forest"), seed=0)
     obs = inflate(w.landmark_ids, w.landmarks, None, w.landmark_radius,

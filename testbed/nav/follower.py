@@ -66,10 +66,15 @@ class PurePursuit:
         a, b = self.path[:-1], self.path[1:]
         ab = b - a
         denom = np.maximum(np.sum(ab * ab, axis=1), 1e-18)
-        t = np.clip(np.sum((p - a) * ab, axis=1) / denom, 0.0, 1.0)
-        s = self._cum[:-1] + t * np.sqrt(denom)
+        seg = np.sqrt(denom)
+        # never behind the progress made: on the segment that holds ``self.s`` the closest
+        # point is sought from ``self.s`` on (excluding the whole segment instead, as once,
+        # made a robot a hair behind its progress point look metres off the path)
+        t_min = np.clip((self.s - self._cum[:-1]) / seg, 0.0, 1.0)
+        t = np.clip(np.sum((p - a) * ab, axis=1) / denom, t_min, 1.0)
+        s = self._cum[:-1] + t * seg
         d = np.hypot(*(a + t[:, None] * ab - p).T)
-        d = np.where(s >= self.s - 1e-9, d, np.inf)  # never behind the progress made
+        d = np.where(self._cum[1:] >= self.s - 1e-9, d, np.inf)  # segments passed already
         i = int(np.argmin(d))
         return max(float(s[i]), self.s), float(d[i])
 

@@ -76,17 +76,22 @@ def point_clearance(points, centres, radii) -> np.ndarray:
     return d.min(axis=1)
 
 
-def shortcut(path, centres, radii) -> np.ndarray:
+def shortcut(path, centres, radii, free=None) -> np.ndarray:
     """Deterministic string pulling: from each kept vertex jump to the farthest later vertex
     that a free straight segment reaches. Never longer than ``path`` (P, 2); keeps its ends.
-    A segment of ``path`` that is itself blocked is kept as it is."""
+    A segment of ``path`` that is itself blocked is kept as it is. ``free(ax, ay, bx, by)``:
+    the segment test to use (e.g. :meth:`testbed.nav.disc_grid.DiscGrid.segment_free`, the
+    same answer faster); default :func:`segment_free` over ``centres``, ``radii``."""
     p = np.asarray(path, float).reshape(-1, 2)
     if p.shape[0] <= 2 or len(radii) == 0:
         return p[[0, -1]] if p.shape[0] >= 2 and len(radii) == 0 else p.copy()
+    if free is None:
+        def free(ax, ay, bx, by):
+            return segment_free((ax, ay), (bx, by), centres, radii)
     keep, i = [0], 0
     while i < p.shape[0] - 1:
         j = p.shape[0] - 1
-        while j > i + 1 and not segment_free(p[i], p[j], centres, radii):
+        while j > i + 1 and not free(p[i, 0], p[i, 1], p[j, 0], p[j, 1]):
             j -= 1
         keep.append(j)
         i = j

@@ -5,14 +5,19 @@
 ``command(pose)``) and is told of every scan (``observed(ids)``). Each control step, from the
 steering pose (truth, or the estimate in closed loop):
 
-- the current goal counts as reached when the steering pose is within ``goal_tolerance``;
-  the navigator then plans to the next goal;
-- it **replans** (reason in brackets) when it has no path (``initial``, ``goal``), when the
-  path ahead of the robot crosses an obstacle of the map updated by the last scan
-  (``collision``), when the pose estimate jumps (moves ``jump_m`` more than the commanded
-  motion in one step) or strays ``jump_m`` off the path (``jump``), and every
-  ``replan_period_s`` (``period``); after a failed plan it retries once per second
-  (``retry``), standing still;
+- the navigator claims the current goal when the steering pose is within ``claim_radius``
+  (success is judged on the true position against ``goal_tolerance``,
+  :mod:`testbed.nav.metrics`); it then plans to the next goal;
+- it **replans** (reason in brackets) when it has no path (``initial``, ``goal``) and when
+  the current path is no longer good: the robot strays ``jump_m`` off the path (``jump``), or
+  the *way ahead* (from the pose onto the path and along the rest of it) crosses a disc of
+  the current map, checked after every scan (``collision``), after the estimate jumps (moves
+  ``jump_m`` more than the commanded motion in one step: ``jump``) and every
+  ``replan_period_s`` (``period``). A path that is still free is kept: re-checking it costs
+  one polyline test, a plan some thousand OMPL callbacks. A periodic check replans an
+  approximate plan (one that stopped short of the goal region) regardless. After a failed
+  plan it retries (``retry``) after 1 s, then 2, 4, 8 s for further failures in a row,
+  standing still;
 - obstacles are the map's landmarks as discs of cylinder radius + robot radius + ``k_sigma``
   standard deviations (:mod:`testbed.nav.obstacles`); a disc that holds the robot or the goal
   is shrunk (never below the bare cylinder plus 5 cm) so that a plan can leave it;
@@ -41,7 +46,8 @@ from .planner import OmplPlanner, PlannerConfig, plan_seed
 
 __all__ = ["NavigateConfig", "Navigator", "Plan"]
 
-RETRY_S = 1.0
+RETRY_S = 1.0  # first retry after a failed plan [s]; doubles with each failure in a row
+RETRY_MAX_S = 8.0
 SHRINK_MARGIN = 0.05
 
 
@@ -54,7 +60,13 @@ class NavigateConfig:
     goals : list of [x, y] [m] or None
         None: the world's ``goals``.
     goal_tolerance : float [m]
-        Distance of the steering pose at which a goal counts as reached.
+        Success radius: a claimed goal counts as reached (``goals_reached``) when the *true*
+        position at the claim is within it.
+    claim_radius : float [m]
+        Distance of the steering pose (the estimate in closed loop) at which the navigator
+        claims the goal and moves on; at most ``goal_tolerance``. Smaller than the tolerance
+        so that an estimate within ``claim_radius`` of the goal whose error is below
+        ``goal_tolerance - claim_radius`` is a success, not a coin flip on the tolerance circle.
     time_limit_s : float [s]
         Simulated time after which the run stops (and counts the goals left as missed).
     speed : float [m/s]
@@ -64,6 +76,7 @@ class NavigateConfig:
 
     goals: list | None = None
     goal_tolerance: float = 1.0
+    claim_radius: float = 0.5
     time_limit_s: float = 120.0
     speed: float = 1.5
     lookahead: float = 2.0
@@ -71,10 +84,13 @@ class NavigateConfig:
     def __post_init__(self):
         o = "task"
         pos = dict(lo=0.0, lo_open=True)
+        tol = check_number(o, "goal_tolerance", self.goal_tolerance, **pos, unit="m")
         set_fields(
             self,
-            goal_tolerance=check_number(o, "goal_tolerance", self.goal_tolerance, **pos,
-                                        unit="m"),
+            goal_tolerance=tol,
+            # a goal claimed farther out than the success radius could never count
+            claim_radius=check_number(o, "claim_radius", self.claim_radius, **pos, hi=tol,
+                                      unit="m"),
             time_limit_s=check_number(o, "time_limit_s", self.time_limit_s, **pos, unit="s"),
             speed=check_number(o, "speed", self.speed, **pos, unit="m/s"),
             lookahead=check_number(o, "lookahead", self.lookahead, **pos, unit="m"),
@@ -151,7 +167,9 @@ class Navigator:
         self._k = 0
         self._have_path = False
         self._map_changed = False
-        self._last_plan_t = -math.inf
+        self._last_check_t = -math.inf  # the last plan or periodic re-check [s]
+        self._exact = False  # the current path reaches the goal region
+        self._failures = 0  # failed plans in a row
         self._prev_pose = None
         self._failed_at = None
 
@@ -183,25 +201,20 @@ class Navigator:
         t = self._k * self.dt
         self._k += 1
         reason = None
-        if not self.done and np.hypot(*(self.target - pose[:2])) < self.task.goal_tolerance:
+        if not self.done and np.hypot(*(self.target - pose[:2])) < self.task.claim_radius:
             self.arrivals.append(Arrival(self.visited, t, pose[:2].copy()))
             self.visited += 1
             self._have_path = False
+            self._failures = 0
             reason = "goal"
         if self.done:
             self.follower.set_path(np.zeros((0, 2)))
             return self.follower.command(pose)
         if not self._have_path:
-            if self._failed_at is None or t - self._failed_at >= RETRY_S:
+            if self._failed_at is None or t - self._failed_at >= self._retry_s():
                 reason = reason or ("initial" if not self.plans else "retry")
-        elif self._jumped(pose):
-            reason = "jump"
-        elif self.cfg.replan_period_s > 0 and t - self._last_plan_t >= self.cfg.replan_period_s:
-            reason = "period"
-        if reason is None and self._have_path and self._map_changed:
-            if not polyline_free(self.follower.remaining(),
-                                 *self._planning_discs(pose)[1:]):
-                reason = "collision"
+        else:
+            reason = self._replan_reason(pose, t)
         self._map_changed = False
         if reason is not None:
             self._replan(pose, t, reason)
@@ -211,15 +224,41 @@ class Navigator:
         return self.follower.command(pose)
 
     # --- internals ------------------------------------------------------------------------
-    def _jumped(self, pose) -> bool:
-        if self._prev_pose is None:
-            return False
-        moved = float(np.hypot(*(pose[:2] - self._prev_pose[:2])))
-        expected = abs(float(self.follower.command_[0])) * self.dt
-        if moved - expected > self.cfg.jump_m:
-            return True
-        _, off = self.follower.project(pose[:2])
-        return off > self.cfg.jump_m
+    def _retry_s(self) -> float:
+        """Wait before the next try after ``_failures`` failed plans in a row [s]."""
+        return min(RETRY_S * 2.0 ** max(self._failures - 1, 0), RETRY_MAX_S)
+
+    def _replan_reason(self, pose, t) -> str | None:
+        """Why the current path must be replanned now, or None (see the module docstring)."""
+        jumped, off = self._jumped(pose)
+        if off > self.cfg.jump_m:
+            return "jump"  # truly off the path
+        due = self.cfg.replan_period_s > 0 and t - self._last_check_t >= self.cfg.replan_period_s
+        if not (jumped or due or self._map_changed):
+            return None
+        if due:
+            self._last_check_t = t
+            if not self._exact:
+                return "period"  # an approximate plan: try again for the goal
+        if not self._ahead_free(pose):
+            return "jump" if jumped else ("collision" if self._map_changed else "period")
+        return None
+
+    def _jumped(self, pose) -> tuple[bool, float]:
+        """Whether the estimate moved ``jump_m`` more than commanded in the last step, and
+        its distance from the path ahead [m]."""
+        jumped = False
+        if self._prev_pose is not None:
+            moved = float(np.hypot(*(pose[:2] - self._prev_pose[:2])))
+            expected = abs(float(self.follower.command_[0])) * self.dt
+            jumped = moved - expected > self.cfg.jump_m
+        return jumped, self.follower.project(pose[:2])[1]
+
+    def _ahead_free(self, pose) -> bool:
+        """Whether the way ahead, from the pose onto the path and along the rest of it, misses
+        every disc of the current map."""
+        ahead = np.vstack([pose[:2], self.follower.remaining()])
+        return polyline_free(ahead, *self._planning_discs(pose)[1:])
 
     def obstacles(self) -> Obstacles:
         """The current map as inflated discs (before any shrinking)."""
@@ -247,8 +286,9 @@ class Navigator:
         self.planning_wall_s += wall
         self.plans.append(Plan(t, reason, self.visited, start, res.path, res.exact, wall,
                                res.iterations, len(obs)))
-        self._last_plan_t = t
+        self._last_check_t = t
         usable = res.path.shape[0] >= 2
-        self._have_path = usable
+        self._have_path, self._exact = usable, usable and res.exact
         self._failed_at = None if usable else t
+        self._failures = 0 if usable else self._failures + 1
         self.follower.set_path(res.path if usable else np.zeros((0, 2)))

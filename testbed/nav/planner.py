@@ -2,9 +2,13 @@
 bindings).
 
 The robot is a point in ``R^2`` (its radius is in the discs, :mod:`testbed.nav.obstacles`).
-States are checked by ``|p - c_i| > r_i``; motions by the exact segment-disc distance of
-:mod:`testbed.nav.geometry` (an :class:`ompl.base.MotionValidator` subclass), so no thin
-obstacle is tunnelled through between two sampled states. The objective is path length.
+States are checked by ``|p - c_i| > r_i``; motions by the exact segment-disc distance (an
+:class:`ompl.base.MotionValidator` subclass), so no thin obstacle is tunnelled through between
+two sampled states. Both go through a :class:`testbed.nav.disc_grid.DiscGrid` built once per
+plan (a uniform grid that lists the discs near each cell, scalar tests on those only): OMPL
+calls back into Python for every check, so a check's cost is its per-call overhead, and the
+grid's is a few microseconds against ~30 for a numpy pass over every disc. The objective is
+path length.
 
 Planners (``PlannerConfig.planner``): ``rrtstar`` (RRT*, Karaman and Frazzoli 2011),
 ``informed_rrtstar`` (Informed RRT*, Gammell et al. 2014), ``rrtconnect`` (RRT-Connect, Kuffner
@@ -48,7 +52,8 @@ import numpy as np
 from hybridslam.checks import check_choice, check_int, check_number, set_fields
 from hybridslam.errors import ConfigError
 
-from .geometry import polyline_length, segment_distances, shortcut
+from .disc_grid import DiscGrid
+from .geometry import polyline_length, shortcut
 from .obstacles import Obstacles
 
 __all__ = ["PLANNERS", "PlannerConfig", "PlanResult", "OmplPlanner", "plan_seed"]
@@ -168,15 +173,12 @@ def _motion_validator_class(ob):
     class DiscMotionValidator(ob.MotionValidator):
         """Exact: a motion is valid when its segment misses every disc."""
 
-        def __init__(self, si, centres, radii):
+        def __init__(self, si, grid: DiscGrid):
             super().__init__(si)
-            self.centres, self.radii = centres, radii
+            self.free = grid.segment_free
 
         def checkMotion(self, s1, s2, *last_valid):  # noqa: N802 - OMPL's name
-            if self.radii.size == 0:
-                return True
-            d = segment_distances((s1[0], s1[1]), (s2[0], s2[1]), self.centres)
-            return bool(np.all(d > self.radii))
+            return self.free(s1[0], s1[1], s2[0], s2[1])
 
     return DiscMotionValidator
 
@@ -199,7 +201,7 @@ class OmplPlanner:
         t0 = time.perf_counter()
         centres = np.ascontiguousarray(obstacles.centres, float).reshape(-1, 2)
         radii = np.ascontiguousarray(obstacles.radii, float).reshape(-1)
-        r2 = radii * radii
+        grid = DiscGrid(centres, radii)
 
         space = ob.RealVectorStateSpace(2)
         b = ob.RealVectorBounds(2)
@@ -210,11 +212,13 @@ class OmplPlanner:
         space.setBounds(b)
         si = ob.SpaceInformation(space)
 
+        point_free = grid.point_free
+
         def valid(s) -> bool:
-            return bool(np.all((centres[:, 0] - s[0]) ** 2 + (centres[:, 1] - s[1]) ** 2 > r2))
+            return point_free(s[0], s[1])
 
         si.setStateValidityChecker(valid)
-        si.setMotionValidator(self._validator(si, centres, radii))
+        si.setMotionValidator(self._validator(si, grid))
         si.setup()
         ss = og.SimpleSetup(si)
         s_state, g_state = space.allocState(), space.allocState()
@@ -244,7 +248,7 @@ class OmplPlanner:
         if cfg.planner == "prmstar":
             planner.growRoadmapPtc(ptc)
             path, exact = self._roadmap_query(planner, np.asarray(start, float)[:2],
-                                              np.asarray(goal, float)[:2], centres, radii)
+                                              np.asarray(goal, float)[:2], grid)
         else:
             ss.solve(ptc)
             exact = bool(ss.haveExactSolutionPath())
@@ -254,12 +258,12 @@ class OmplPlanner:
             else:
                 path = np.zeros((0, 2))
         if exact and cfg.simplify and path.shape[0] > 2:
-            path = shortcut(path, centres, radii)
+            path = shortcut(path, centres, radii, grid.segment_free)
         iterations = min(count[0], cfg.iterations)
         del ss, planner, si, space  # free the OMPL objects now (see the module docstring)
         return PlanResult(path, exact, iterations, time.perf_counter() - t0)
 
-    def _roadmap_query(self, planner, start, goal, centres, radii):
+    def _roadmap_query(self, planner, start, goal, grid: DiscGrid):
         """Shortest route through the PRM* roadmap from ``start`` to ``goal``."""
         from scipy.sparse import coo_matrix
         from scipy.sparse.csgraph import dijkstra
@@ -280,10 +284,10 @@ class OmplPlanner:
         for q in (n, n + 1):
             d = np.hypot(*(xy - pts[q]).T) if n else np.zeros(0)
             for j in np.argsort(d, kind="stable")[:k]:
-                if _free(pts[q], xy[j], centres, radii):
+                if grid.segment_free(*pts[q], *xy[j]):
                     rows.append(q)
                     cols.append(int(j))
-        if _free(start, goal, centres, radii):
+        if grid.segment_free(*start, *goal):
             rows.append(n)
             cols.append(n + 1)
         rows, cols = np.asarray(rows, int), np.asarray(cols, int)
@@ -297,7 +301,3 @@ class OmplPlanner:
             v = int(pred[v])
             route.append(v)
         return pts[route[::-1]], True
-
-
-def _free(a, b, centres, radii) -> bool:
-    return radii.size == 0 or bool(np.all(segment_distances(a, b, centres) > radii))
