@@ -32,6 +32,8 @@ from hydra import compose, initialize_config_dir
 from testbed.app.config import conf_dir
 from testbed.app.paths import world_path
 from testbed.app.run import run
+from testbed.nav.disc_grid import DiscGrid
+from testbed.nav.geometry import segment_free
 from testbed.nav.obstacles import inflate, robot_radius
 from testbed.nav.planner import PLANNERS, OmplPlanner, PlannerConfig, plan_seed
 from testbed.sim.robot import RobotConfig
@@ -64,6 +66,30 @@ def row(variant: str, seed: int, m: dict) -> float:
     return adds
 
 
+def checks_per_call(obs, n: int = 4000, rounds: int = 5) -> None:
+    """One motion check as OMPL asks for it (one segment per call) on the whole forest:
+    the per-plan grid (:class:`testbed.nav.disc_grid.DiscGrid`) against a numpy pass over
+    every disc (:func:`testbed.nav.geometry.segment_free`), interleaved in one process."""
+    rng = np.random.default_rng(0)
+    lo, hi = obs.centres.min(axis=0), obs.centres.max(axis=0)
+    a = rng.uniform(lo, hi, (n, 2))
+    b = a + rng.uniform(-4, 4, (n, 2))  # planner.range = 4 m
+    grid, pairs = DiscGrid(obs.centres, obs.radii), list(zip(a.tolist(), b.tolist()))
+    t_grid = t_np = 0.0
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        g = [grid.segment_free(p[0], p[1], q[0], q[1]) for p, q in pairs]
+        t1 = time.perf_counter()
+        v = [segment_free(p, q, obs.centres, obs.radii) for p, q in pairs]
+        t_np += time.perf_counter() - t1
+        t_grid += t1 - t0
+        assert g == v
+    k = 1e6 / (n * rounds)
+    print(f"\nmotion check, one segment of <= 4 m against {len(obs)} discs: grid "
+          f"{k * t_grid:.1f} us, numpy over every disc {k * t_np:.1f} us "
+          f"({t_np / t_grid:.1f}x), same answers")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--seeds", type=int, default=2, help="truth-steered forest seeds 0..n-1")
@@ -73,8 +99,9 @@ def main() -> None:
     args = ap.parse_args()
     print(f"task=navigate on forest, planner {args.planner}, default budget; "
           f"adds = planning / (run - planning), of run = planning / run\n")
-    print("truth steering (fastslam1 replayed)")
-    print(HEADER)
+    if args.seeds:
+        print("truth steering (fastslam1 replayed)")
+        print(HEADER)
     truth = [row("fastslam1", seed, one_run(seed, args.planner, "truth"))
              for seed in range(args.seeds)]
     if truth:
@@ -98,6 +125,7 @@ def main() -> None:
     obs = inflate(w.landmark_ids, w.landmarks, None, w.landmark_radius,
                   robot_radius(RobotConfig()), 0.0)
     lo, hi = w.landmarks.min(axis=0) - 5, w.landmarks.max(axis=0) + 5
+    checks_per_call(obs)
     print("\nper plan, start to the last goal across the whole forest (60 trees), 5 seeds:")
     for name in PLANNERS:
         p = OmplPlanner(PlannerConfig(planner=name))
