@@ -74,7 +74,7 @@ def checks_per_call(obs, n: int = 4000, rounds: int = 5) -> None:
     lo, hi = obs.centres.min(axis=0), obs.centres.max(axis=0)
     a = rng.uniform(lo, hi, (n, 2))
     b = a + rng.uniform(-4, 4, (n, 2))  # planner.range = 4 m
-    grid, pairs = DiscGrid(obs.centres, obs.radii), list(zip(a.tolist(), b.tolist()))
+    grid, pairs = DiscGrid(obs.centres, obs.radii), list(zip(a.tolist(), b.tolist(), strict=True))
     t_grid = t_np = 0.0
     for _ in range(rounds):
         t0 = time.perf_counter()

@@ -104,4 +104,5 @@ class DiscGrid:
         p = np.asarray(path, float).reshape(-1, 2).tolist()
         if len(p) == 1:
             return self.point_free(*p[0])
-        return all(self.segment_free(a[0], a[1], b[0], b[1]) for a, b in zip(p, p[1:]))
+        return all(self.segment_free(a[0], a[1], b[0], b[1])
+                   for a, b in zip(p, p[1:], strict=False))

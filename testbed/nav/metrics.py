@@ -2,8 +2,9 @@
 
 - ``goals_reached``: goals the navigator claimed (steering pose within ``task.claim_radius``)
   whose *true* distance at that moment was within ``task.goal_tolerance`` (the success
-  radius, larger than the claim radius); ``goals_declared`` counts the navigator's claims; ``goal_share`` = reached / goals;
-  ``time_to_goal_s`` [s] the simulated time of each claim (null for goals never claimed);
+  radius, larger than the claim radius); ``goals_declared`` counts the navigator's claims;
+  ``goal_share`` = reached / goals; ``time_to_goal_s`` [s] the simulated time of each claim
+  (null for goals never claimed);
   ``goal_errors_m`` the true distance at each claim.
 - ``collision_events``: maximal runs of control steps in contact with a landmark (pybullet
   contact points); ``contact_time_s`` = steps in contact x dt.
