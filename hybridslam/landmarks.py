@@ -16,47 +16,83 @@ A landmark seen for the first time is initialised from the inverse observation,
 All functions are batched: poses ``(..., M, 3)``, and for ``J`` observations of one epoch the
 gathered landmark state ``mu (M, J, 2)``, ``S (M, J, 2, 2)``, ``known (M, J)``.
 
-The 2 x 2 algebra is written out element by element: on stacks of a few hundred tiny matrices
-that is several times faster than ``matmul``, and this is the filter's hot path.
+The 2 x 2 algebra is written out element by element in one compiled kernel per call
+(:mod:`hybridslam.compiled`: a loop over particles and observations, the filter's hot path).
+A new landmark's initial state is formed with numpy (it is rare: once per landmark and
+particle).
 """
+
+import math
 
 import numpy as np
 
-from .angles import wrap_angle
+from .compiled import kernel, pairwise_sum, wrap
 from .gaussian import LOG_2PI
 from .models.observation import inverse_observation, inverse_observation_jacobian
 
 
-def _innovation(x, z, mu, S, observation_cov):
-    """Innovation, its covariance and ``H S`` for poses x (..., 1, 3) and landmarks (..., J, 2).
+@kernel
+def _landmark_ekfs(poses, z, mu, S, known, R, mu_init, S_init, loglik, mu_new, S_new):
+    """For every hypothesis h, particle i and observation k: the log density of ``z[k]`` from
+    ``poses[h, i]`` summed over the known landmarks into ``loglik[h, i]`` and, where ``mu_new``
+    is not empty (one hypothesis), the EKF update (new landmarks: their initial state)."""
+    n_hyp, m, _ = poses.shape
+    j = known.shape[1]
+    update = mu_new.shape[0] > 0
+    ll = np.zeros(j)
+    for h in range(n_hyp):
+        for i in range(m):
+            x0, x1, x2 = poses[h, i, 0], poses[h, i, 1], poses[h, i, 2]
+            for k in range(j):
+                if not known[i, k]:
+                    ll[k] = 0.0
+                    if update:
+                        for u in range(2):
+                            mu_new[i, k, u] = mu_init[i, k, u]
+                            for v in range(2):
+                                S_new[i, k, u, v] = S_init[i, k, u, v]
+                    continue
+                # innovation, S_z = H S H^T + R = [[a, b], [b, c]] and HS = [[p00, p01], ...]
+                dx = mu[i, k, 0] - x0
+                dy = mu[i, k, 1] - x1
+                q = dx * dx + dy * dy
+                r = math.sqrt(q)
+                h00, h01 = dx / r, dy / r
+                h10, h11 = -dy / q, dx / q
+                s00, s01, s11 = S[i, k, 0, 0], S[i, k, 0, 1], S[i, k, 1, 1]
+                p00 = h00 * s00 + h01 * s01
+                p01 = h00 * s01 + h01 * s11
+                p10 = h10 * s00 + h11 * s01
+                p11 = h10 * s01 + h11 * s11
+                a = p00 * h00 + p01 * h01 + R[0, 0]
+                b = p00 * h10 + p01 * h11 + R[0, 1]
+                c = p10 * h10 + p11 * h11 + R[1, 1]
+                nu0 = z[k, 0] - r
+                nu1 = wrap(z[k, 1] - (math.atan2(dy, dx) - x2))
+                det = a * c - b * b
+                maha = (c * nu0 * nu0 - 2.0 * b * nu0 * nu1 + a * nu1 * nu1) / det
+                ll[k] = -0.5 * (maha + math.log(det)) - LOG_2PI
+                if not update:
+                    continue
+                # K = (HS)^T S_z^-1, with S_z^-1 = [[c, -b], [-b, a]] / det
+                i00, i01, i11 = c / det, -b / det, a / det
+                k00 = p00 * i00 + p10 * i01
+                k01 = p00 * i01 + p10 * i11
+                k10 = p01 * i00 + p11 * i01
+                k11 = p01 * i01 + p11 * i11
+                mu_new[i, k, 0] = mu[i, k, 0] + k00 * nu0 + k01 * nu1
+                mu_new[i, k, 1] = mu[i, k, 1] + k10 * nu0 + k11 * nu1
+                # S' = S - K (HS), symmetric by form
+                S_new[i, k, 0, 0] = s00 - (k00 * p00 + k01 * p10)
+                s01_new = s01 - (k00 * p01 + k01 * p11)
+                S_new[i, k, 0, 1] = s01_new
+                S_new[i, k, 1, 0] = s01_new
+                S_new[i, k, 1, 1] = s11 - (k10 * p01 + k11 * p11)
+            loglik[h, i] = pairwise_sum(ll, 0, j)
 
-    Returns ``nu0, nu1`` and the elements ``a, b, c`` of ``S_z = [[a, b], [b, c]]`` and
-    ``HS = [[p00, p01], [p10, p11]]``.
-    """
-    dx = mu[..., 0] - x[..., 0]
-    dy = mu[..., 1] - x[..., 1]
-    q = dx * dx + dy * dy
-    r = np.sqrt(q)
-    h00, h01 = dx / r, dy / r
-    h10, h11 = -dy / q, dx / q
-    s00, s01, s11 = S[..., 0, 0], S[..., 0, 1], S[..., 1, 1]
-    p00 = h00 * s00 + h01 * s01
-    p01 = h00 * s01 + h01 * s11
-    p10 = h10 * s00 + h11 * s01
-    p11 = h10 * s01 + h11 * s11
-    R = observation_cov
-    a = p00 * h00 + p01 * h01 + R[0, 0]
-    b = p00 * h10 + p01 * h11 + R[0, 1]
-    c = p10 * h10 + p11 * h11 + R[1, 1]
-    nu0 = z[..., 0] - r
-    nu1 = wrap_angle(z[..., 1] - (np.arctan2(dy, dx) - x[..., 2]))
-    return nu0, nu1, a, b, c, (p00, p01, p10, p11)
 
-
-def _log_density(nu0, nu1, a, b, c):
-    det = a * c - b * b
-    maha = (c * nu0 * nu0 - 2.0 * b * nu0 * nu1 + a * nu1 * nu1) / det
-    return -0.5 * (maha + np.log(det)) - LOG_2PI
+def _f64(a):
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 def measurement_loglik(poses, z, mu, S, known, observation_cov):
@@ -73,12 +109,15 @@ def measurement_loglik(poses, z, mu, S, known, observation_cov):
     -------
     (..., M) log likelihood; 0 for particles that know none of the observed landmarks.
     """
-    x = poses[..., :, None, :]  # (..., M, 1, 3)
-    # unknown slots hold arbitrary means (possibly at the pose itself): masked below
-    with np.errstate(divide="ignore", invalid="ignore"):
-        nu0, nu1, a, b, c, _ = _innovation(x, z, mu, S, observation_cov)
-        ll = _log_density(nu0, nu1, a, b, c)
-    return np.sum(np.where(known, ll, 0.0), axis=-1)
+    poses = _f64(poses)
+    lead = poses.shape[:-2]
+    m = poses.shape[-2]
+    out = np.empty(lead + (m,))
+    none2, none4 = np.empty((0, 0, 2)), np.empty((0, 0, 2, 2))
+    _landmark_ekfs(poses.reshape((-1, m, 3)), _f64(z), _f64(mu), _f64(S),
+                   np.ascontiguousarray(known, dtype=np.bool_), _f64(observation_cov),
+                   none2, none4, out.reshape((-1, m)), none2, none4)
+    return out
 
 
 def ekf_update(poses, z, mu, S, known, observation_cov):
@@ -93,37 +132,17 @@ def ekf_update(poses, z, mu, S, known, observation_cov):
     loglik : (M,) log likelihood of the known observations (before their update)
     mu_new, S_new : (M, J, 2), (M, J, 2, 2)
     """
-    x = poses[:, None, :]
-    k = known[..., None]
-    every = bool(np.all(known))  # the usual epoch: nothing new, no initial state to form
-    if not every:
+    poses, z, mu, S = _f64(poses), _f64(z), _f64(mu), _f64(S)
+    known = np.ascontiguousarray(known, dtype=np.bool_)
+    if known.all():  # the usual epoch: nothing new, no initial state to form
+        mu_init, S_init = mu, S
+    else:
+        x = poses[:, None, :]
         mu_init = inverse_observation(x, z)
         G = inverse_observation_jacobian(x, z)
-        S_init = G @ observation_cov @ np.swapaxes(G, -1, -2)
-        # new landmarks are evaluated at their initial mean so that no garbage enters the
-        # algebra
-        mu = np.where(k, mu, mu_init)
-        S = np.where(k[..., None], S, S_init)
-    nu0, nu1, a, b, c, (p00, p01, p10, p11) = _innovation(x, z, mu, S, observation_cov)
-    ll = _log_density(nu0, nu1, a, b, c)
-    loglik = np.sum(ll if every else np.where(known, ll, 0.0), axis=-1)
-
-    # K = (HS)^T S_z^-1, with S_z^-1 = [[c, -b], [-b, a]] / det
-    det = a * c - b * b
-    i00, i01, i11 = c / det, -b / det, a / det
-    k00 = p00 * i00 + p10 * i01
-    k01 = p00 * i01 + p10 * i11
-    k10 = p01 * i00 + p11 * i01
-    k11 = p01 * i01 + p11 * i11
-    mu_new = np.empty_like(mu)
-    mu_new[..., 0] = mu[..., 0] + k00 * nu0 + k01 * nu1
-    mu_new[..., 1] = mu[..., 1] + k10 * nu0 + k11 * nu1
-    # S' = S - K (HS)
-    S_new = np.empty_like(S)
-    S_new[..., 0, 0] = S[..., 0, 0] - (k00 * p00 + k01 * p10)
-    S_new[..., 0, 1] = S_new[..., 1, 0] = S[..., 0, 1] - (k00 * p01 + k01 * p11)
-    S_new[..., 1, 1] = S[..., 1, 1] - (k10 * p01 + k11 * p11)
-    if not every:
-        mu_new = np.where(k, mu_new, mu_init)
-        S_new = np.where(k[..., None], S_new, S_init)
-    return loglik, mu_new, S_new
+        S_init = _f64(G @ observation_cov @ np.swapaxes(G, -1, -2))
+    loglik = np.empty((1, known.shape[0]))
+    mu_new, S_new = np.empty_like(mu), np.empty_like(S)
+    _landmark_ekfs(poses[None], z, mu, S, known, _f64(observation_cov), mu_init, S_init,
+                   loglik, mu_new, S_new)
+    return loglik[0], mu_new, S_new

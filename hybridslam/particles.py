@@ -22,6 +22,7 @@ from __future__ import annotations
 import numpy as np
 
 from .pages import PAGE, PagePool, pages_for
+from .resampling import normalized_weights
 
 
 class ParticleSet:
@@ -227,9 +228,7 @@ class ParticleSet:
 
     def weights(self) -> np.ndarray:
         """Normalised linear weights (M,)."""
-        lw = self.log_weights - np.max(self.log_weights)
-        w = np.exp(lw)
-        return w / np.sum(w)
+        return normalized_weights(self.log_weights)
 
 
 def _take_optional(array, idx):

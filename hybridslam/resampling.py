@@ -36,8 +36,11 @@ logs, so weights far below ``exp(-745)`` do not underflow to a division by zero.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
+from .compiled import kernel, log_sum_exp, pairwise_sum
 from .errors import ConfigError
 
 __all__ = [
@@ -48,6 +51,7 @@ __all__ = [
     "get_resampler",
     "multinomial",
     "normalize_log_weights",
+    "normalized_weights",
     "residual",
     "should_resample",
     "stratified",
@@ -58,22 +62,59 @@ RESAMPLE_POLICIES = ("ess", "always", "never")
 
 
 # --- weights --------------------------------------------------------------------------------
+@kernel
+def _weight_faults(lw):
+    # (any NaN, any +inf, all -inf) in one pass
+    nan = posinf = False
+    neginf = 0
+    for v in lw:
+        if v != v:
+            nan = True
+        elif v == np.inf:
+            posinf = True
+        elif v == -np.inf:
+            neginf += 1
+    return nan, posinf, neginf == lw.shape[0]
+
+
 def _check_log_weights(log_weights) -> np.ndarray:
-    lw = np.asarray(log_weights, dtype=np.float64)
+    lw = np.ascontiguousarray(log_weights, dtype=np.float64)
     if lw.ndim != 1 or lw.size == 0:
         raise ConfigError(f"log_weights must have shape (M,) with M >= 1, got shape {lw.shape}")
-    if np.isnan(lw).any():
+    nan, posinf, all_neginf = _weight_faults(lw)
+    if nan:
         raise ConfigError(f"log_weights contain NaN at indices {np.flatnonzero(np.isnan(lw))}")
-    if np.isposinf(lw).any():
+    if posinf:
         raise ConfigError(f"log_weights contain +inf at indices {np.flatnonzero(np.isposinf(lw))}")
-    if np.isneginf(lw).all():
+    if all_neginf:
         raise ConfigError(f"log_weights are all -inf (M={lw.size}): no particle has mass")
     return lw
 
 
 def _logsumexp(lw: np.ndarray) -> float:
-    top = np.max(lw)  # finite: _check_log_weights rejects +inf and all -inf
-    return float(top + np.log(np.sum(np.exp(lw - top))))
+    # finite maximum: _check_log_weights rejects +inf and all -inf
+    return float(log_sum_exp(lw, 1.0))
+
+
+@kernel
+def _normalized(lw):
+    m = lw.shape[0]
+    top = -np.inf
+    for v in lw:
+        top = max(top, v)
+    w = np.empty(m)
+    for i in range(m):
+        w[i] = math.exp(lw[i] - top)
+    total = pairwise_sum(w, 0, m)
+    for i in range(m):
+        w[i] = w[i] / total
+    return w
+
+
+def normalized_weights(log_weights) -> np.ndarray:
+    """Linear weights (M,) summing to 1, ``exp(lw - max) / sum(exp(lw - max))`` (one compiled
+    pass; no checks: the caller's log weights are the filter's own)."""
+    return _normalized(np.ascontiguousarray(log_weights, dtype=np.float64))
 
 
 def normalize_log_weights(log_weights) -> np.ndarray:
@@ -98,7 +139,7 @@ def effective_sample_size(log_weights) -> float:
     underflow. Uniform weights give M, a single particle holding all mass gives 1.
     """
     lw = _check_log_weights(log_weights)
-    return float(np.exp(2.0 * _logsumexp(lw) - _logsumexp(2.0 * lw)))
+    return float(np.exp(2.0 * log_sum_exp(lw, 1.0) - log_sum_exp(lw, 2.0)))
 
 
 def should_resample(log_weights, policy: str, threshold: float) -> bool:

@@ -13,9 +13,12 @@ factor ``cov_scale`` (B,) (bridged readings, :mod:`hybridslam.readings`) makes t
 step k ``cov_scale[k] * odometry_cov``: its noise is scaled by ``sqrt(cov_scale[k])``.
 """
 
+import math
+
 import numpy as np
 
 from ..angles import wrap_angle
+from ..compiled import kernel, wrap
 
 
 def unicycle_step(poses, v, omega, dt):
@@ -40,11 +43,39 @@ def unicycle_step(poses, v, omega, dt):
     return out
 
 
+@kernel
+def _block_path(poses, odometry, dt, noise, out):
+    # per particle, the running sums of numpy's cumsum along the block (same additions)
+    b, m = out.shape[0], out.shape[1]
+    noisy = noise.shape[0] > 0
+    for i in range(m):
+        sum_theta = 0.0
+        sum_x = 0.0
+        sum_y = 0.0
+        for k in range(b):
+            v, omega = odometry[k, 0], odometry[k, 1]
+            if noisy:
+                v = v + noise[k, i, 0]
+                omega = omega + noise[k, i, 1]
+            dtheta = omega * dt[k]
+            sum_theta = dtheta if k == 0 else sum_theta + dtheta
+            theta_after = poses[i, 2] + sum_theta
+            theta_mid = theta_after - 0.5 * dtheta
+            dist = v * dt[k]
+            step_x = dist * math.cos(theta_mid)
+            step_y = dist * math.sin(theta_mid)
+            sum_x = step_x if k == 0 else sum_x + step_x
+            sum_y = step_y if k == 0 else sum_y + step_y
+            out[k, i, 0] = poses[i, 0] + sum_x
+            out[k, i, 1] = poses[i, 1] + sum_y
+            out[k, i, 2] = wrap(theta_after)
+
+
 def propagate_block(poses, odometry, dt, noise=None):
-    """Run ``B`` consecutive steps for every particle at once.
+    """Run ``B`` consecutive steps for every particle at once (one compiled loop).
 
     Headings are cumulative sums of ``omega dt`` and positions cumulative sums of the midpoint
-    displacements, so a block costs a handful of array operations whatever ``B`` is.
+    displacements from the block's start (numpy's ``cumsum`` order, bit for bit).
 
     Parameters
     ----------
@@ -57,21 +88,18 @@ def propagate_block(poses, odometry, dt, noise=None):
     -------
     (B, M, 3) the pose after each step of the block.
     """
-    v = odometry[:, 0][:, None]
-    omega = odometry[:, 1][:, None]
-    if noise is not None:
-        v = v + noise[..., 0]
-        omega = omega + noise[..., 1]
-    dt = np.asarray(dt, dtype=float)[:, None]
-    dtheta = omega * dt  # (B, M)
-    theta_after = poses[None, :, 2] + np.cumsum(dtheta, axis=0)
-    theta_mid = theta_after - 0.5 * dtheta
-    dist = v * dt
-    out = np.empty(theta_after.shape + (3,))
-    out[..., 0] = poses[None, :, 0] + np.cumsum(dist * np.cos(theta_mid), axis=0)
-    out[..., 1] = poses[None, :, 1] + np.cumsum(dist * np.sin(theta_mid), axis=0)
-    out[..., 2] = wrap_angle(theta_after)
+    poses = np.ascontiguousarray(poses, dtype=np.float64)
+    odometry = np.ascontiguousarray(odometry, dtype=np.float64)
+    dt = np.ascontiguousarray(dt, dtype=np.float64)
+    if noise is None:
+        noise = _NO_NOISE
+    noise = np.ascontiguousarray(noise, dtype=np.float64)
+    out = np.empty((odometry.shape[0], poses.shape[0], 3))
+    _block_path(poses, odometry, dt, noise, out)
     return out
+
+
+_NO_NOISE = np.empty((0, 0, 2))
 
 
 def propagate(poses, odometry, dt, odometry_cov, rng, chol=None, cov_scale=None):
