@@ -4,10 +4,34 @@ Every heading and bearing difference in the project goes through :func:`wrap_ang
 innovation of 359 degrees is never mistaken for a large error.
 """
 
+import math
+
 import numpy as np
+
+from .compiled import kernel
 
 _TWO_PI = 2.0 * np.pi
 _INV_TWO_PI = 1.0 / _TWO_PI
+_PI = np.pi
+
+
+@kernel
+def wrap(a):
+    """One angle [rad] wrapped to ``[-pi, pi)`` (the kernels' form of :func:`wrap_angle`)."""
+    # floor rather than a float remainder (several times slower in numpy)
+    out = a - _TWO_PI * math.floor((a + _PI) * _INV_TWO_PI)
+    # rounding can leave a result a few ulps outside [-pi, pi): fold those back in
+    if out < -_PI:
+        out = out + _TWO_PI
+    if out >= _PI:
+        out = -_PI
+    return out
+
+
+@kernel
+def _wrap_all(a, out):
+    for i in range(a.shape[0]):
+        out[i] = wrap(a[i])
 
 
 def wrap_angle(angle):
@@ -22,17 +46,11 @@ def wrap_angle(angle):
     ndarray or float [rad], same shape as ``angle``.
     """
     a = np.asarray(angle, dtype=float)
-    # floor rather than %: numpy's float remainder is several times slower on small arrays
-    out = a - _TWO_PI * np.floor((a + np.pi) * _INV_TWO_PI)
-    # rounding can leave a result a few ulps outside [-pi, pi): fold those back in
-    if out.ndim:
-        np.add(out, _TWO_PI, out=out, where=out < -np.pi)
-        np.copyto(out, -np.pi, where=out >= np.pi)
-    else:
-        if out < -np.pi:
-            out = out + _TWO_PI
-        if out >= np.pi:
-            out = np.float64(-np.pi)
+    if not a.ndim:
+        return np.float64(wrap(float(a)))
+    flat = np.ascontiguousarray(a).reshape(-1)
+    out = np.empty(a.shape)
+    _wrap_all(flat, out.reshape(-1))
     return out
 
 

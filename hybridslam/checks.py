@@ -143,7 +143,7 @@ def check_finite_array(where: str, name: str, value, shape_tail: tuple = ()) -> 
     except (TypeError, ValueError) as err:
         raise InputError(f"{where}: {name} must be numbers, got {value!r}") from err
     if shape_tail:
-        if arr.size % int(np.prod(shape_tail)) and arr.size:
+        if arr.size % math.prod(shape_tail) and arr.size:
             tail = ", ".join(map(str, shape_tail))
             raise InputError(f"{where}: {name} must have shape (N, {tail}), got {arr.shape}")
         arr = arr.reshape((-1,) + tuple(shape_tail))

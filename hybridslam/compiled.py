@@ -17,11 +17,6 @@ import math
 import numba
 import numpy as np
 
-TWO_PI = 2.0 * np.pi
-INV_TWO_PI = 1.0 / TWO_PI
-PI = np.pi
-
-
 def kernel(fn):
     """Compile ``fn`` with numba: no Python objects, cached, the GIL released, numpy's float
     semantics (a division by zero gives inf or nan, as the numpy code did, never an exception)."""
@@ -93,17 +88,6 @@ def pairwise_sum(a, lo, n):
             ret = left[sp] + ret
             sp -= 1
     return ret
-
-
-@kernel
-def wrap(a):
-    """:func:`hybridslam.angles.wrap_angle` of one angle [rad], to ``[-pi, pi)``."""
-    out = a - TWO_PI * math.floor((a + PI) * INV_TWO_PI)
-    if out < -PI:
-        out = out + TWO_PI
-    if out >= PI:
-        out = -PI
-    return out
 
 
 @kernel

@@ -26,7 +26,8 @@ import math
 
 import numpy as np
 
-from .compiled import kernel, pairwise_sum, wrap
+from .angles import wrap
+from .compiled import kernel, pairwise_sum
 from .gaussian import LOG_2PI
 from .models.observation import inverse_observation, inverse_observation_jacobian
 

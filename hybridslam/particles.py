@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .compiled import kernel
 from .pages import PAGE, PagePool, pages_for
 from .resampling import normalized_weights
 
@@ -107,11 +108,13 @@ class ParticleSet:
     def gather(self, slots):
         """The state of slots ``slots`` (M, J) of every particle: mu (M, J, 2), S (M, J, 2, 2),
         known (M, J), copies."""
-        slots = np.asarray(slots)
-        page = self.page_table[np.arange(self.size)[:, None], slots // PAGE]
-        off = slots % PAGE
+        slots = np.ascontiguousarray(slots, dtype=np.int64)
+        m, j = slots.shape
+        mu, S = np.empty((m, j, 2)), np.empty((m, j, 2, 2))
+        known = np.empty((m, j), dtype=bool)
         pool = self.pool
-        return pool.means[page, off], pool.covs[page, off], pool.known[page, off]
+        _gather(self.page_table, slots, pool.means, pool.covs, pool.known, mu, S, known)
+        return mu, S, known
 
     def gather_pairs(self, rows, slots):
         """The means (n, 2) of slot ``slots[i]`` of particle ``rows[i]`` (pairs (n,))."""
@@ -125,41 +128,34 @@ class ParticleSet:
         tr = np.where(pool.known, pool.covs[..., 0, 0] + pool.covs[..., 1, 1], 0.0)
         return np.max(tr.max(axis=1)[self.page_table], axis=1, initial=0.0)
 
-    def _writable_pages(self, rows, slots):
-        """Page ids (n,) of (row, slot) pairs after copying the shared ones (copy on write)."""
-        g = slots // PAGE
-        shared = ~self._owned[rows, g]
-        if shared.any():
-            n_pages = self.page_table.shape[1]
-            key = np.unique(rows[shared] * n_pages + g[shared])
-            r, gg = np.divmod(key, n_pages)
-            new = self.pool.alloc(key.size)
-            old = self.page_table[r, gg]
-            pool = self.pool
-            pool.means[new] = pool.means[old]
-            pool.covs[new] = pool.covs[old]
-            pool.known[new] = pool.known[old]
-            self.page_table[r, gg] = new
-            self._owned[r, gg] = True
-        return self.page_table[rows, g]
+    def _write(self, rows, slots, mu=None, S=None) -> None:
+        """Write landmarks ``mu``, ``S`` (n, 2), (n, 2, 2) to the (row, slot) pairs (n,) and
+        mark them known, or with ``mu`` None mark them unknown, after copying the pages they
+        share with another particle (copy on write)."""
+        rows = np.ascontiguousarray(rows, dtype=np.int64).ravel()
+        slots = np.ascontiguousarray(slots, dtype=np.int64).ravel()
+        if not rows.size:
+            return
+        # pages first: allocating them may grow (reallocate) the pool's arrays
+        new = self.pool.alloc(_count_shared(rows, slots, self._owned))
+        pool = self.pool
+        if mu is None:
+            mu, S, value = _NO_MU, _NO_S, False
+        else:
+            mu = np.ascontiguousarray(mu, dtype=np.float64).reshape(-1, 2)
+            S = np.ascontiguousarray(S, dtype=np.float64).reshape(-1, 2, 2)
+            value = True
+        _write_pages(rows, slots, self.page_table, self._owned, pool.means, pool.covs,
+                     pool.known, new, mu, S, value)
 
     def scatter(self, rows, slots, mu, S) -> None:
         """Write landmarks: slot ``slots[i]`` of particle ``rows[i]`` gets mean ``mu[i]`` (2,)
         and covariance ``S[i]`` (2, 2) and is known; pairs (n,) distinct."""
-        rows, slots = np.asarray(rows).ravel(), np.asarray(slots).ravel()
-        page = self._writable_pages(rows, slots)
-        off = slots % PAGE
-        self.pool.means[page, off] = np.reshape(mu, (-1, 2))
-        self.pool.covs[page, off] = np.reshape(S, (-1, 2, 2))
-        self.pool.known[page, off] = True
+        self._write(rows, slots, mu, S)
 
     def forget(self, rows, slots) -> None:
         """Mark slot ``slots[i]`` of particle ``rows[i]`` unknown (pairs (n,))."""
-        rows, slots = np.asarray(rows).ravel(), np.asarray(slots).ravel()
-        if rows.size:
-            # pages first: copying them may grow (reallocate) the pool's arrays
-            page = self._writable_pages(rows, slots)
-            self.pool.known[page, slots % PAGE] = False
+        self._write(rows, slots)
 
     def set_maps(self, means, covs, known, slots=None) -> None:
         """Overwrite slots ``slots`` (N',) (default ``0..N'-1``) of every particle with
@@ -229,6 +225,63 @@ class ParticleSet:
     def weights(self) -> np.ndarray:
         """Normalised linear weights (M,)."""
         return normalized_weights(self.log_weights)
+
+
+_NO_MU, _NO_S = np.empty((0, 2)), np.empty((0, 2, 2))
+
+
+@kernel
+def _gather(page_table, slots, means, covs, known, mu, S, kn):
+    m, j = slots.shape
+    for i in range(m):
+        for k in range(j):
+            pg = page_table[i, slots[i, k] // PAGE]
+            off = slots[i, k] % PAGE
+            mu[i, k, 0], mu[i, k, 1] = means[pg, off, 0], means[pg, off, 1]
+            S[i, k, 0, 0], S[i, k, 0, 1] = covs[pg, off, 0, 0], covs[pg, off, 0, 1]
+            S[i, k, 1, 0], S[i, k, 1, 1] = covs[pg, off, 1, 0], covs[pg, off, 1, 1]
+            kn[i, k] = known[pg, off]
+
+
+@kernel
+def _count_shared(rows, slots, owned):
+    # distinct (row, page) entries of the pairs that are not their row's alone
+    seen = np.zeros(rows.shape[0], np.int64)
+    n = 0
+    for i in range(rows.shape[0]):
+        g = slots[i] // PAGE
+        if not owned[rows[i], g]:
+            owned[rows[i], g] = True  # counted once; unmarked below
+            seen[n] = i
+            n += 1
+    for t in range(n):
+        owned[rows[seen[t]], slots[seen[t]] // PAGE] = False
+    return n
+
+
+@kernel
+def _write_pages(rows, slots, page_table, owned, means, covs, known, new, mu, S, value):
+    used = 0
+    for i in range(rows.shape[0]):
+        r, g, off = rows[i], slots[i] // PAGE, slots[i] % PAGE
+        if not owned[r, g]:  # copy the shared page into one of the new ones
+            old, pg = page_table[r, g], new[used]
+            used += 1
+            for o in range(PAGE):
+                means[pg, o, 0], means[pg, o, 1] = means[old, o, 0], means[old, o, 1]
+                for u in range(2):
+                    for v in range(2):
+                        covs[pg, o, u, v] = covs[old, o, u, v]
+                known[pg, o] = known[old, o]
+            page_table[r, g] = pg
+            owned[r, g] = True
+        pg = page_table[r, g]
+        if value:
+            means[pg, off, 0], means[pg, off, 1] = mu[i, 0], mu[i, 1]
+            for u in range(2):
+                for v in range(2):
+                    covs[pg, off, u, v] = S[i, u, v]
+        known[pg, off] = value
 
 
 def _take_optional(array, idx):

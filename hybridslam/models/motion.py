@@ -17,8 +17,8 @@ import math
 
 import numpy as np
 
-from ..angles import wrap_angle
-from ..compiled import kernel, wrap
+from ..angles import wrap, wrap_angle
+from ..compiled import kernel
 
 
 def unicycle_step(poses, v, omega, dt):
