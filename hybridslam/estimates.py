@@ -9,13 +9,47 @@ with the heading difference wrapped and ``P_m`` a particle's own pose covariance
 carries one (FastSLAM 2.0 between samples), else zero.
 """
 
+import math
+
 import numpy as np
 
-from .angles import circular_mean, wrap_angle
+from .angles import wrap
+from .compiled import kernel
+
+
+@kernel
+def _position_and_trig(poses, w, mean, sin, cos):
+    # per hypothesis set b: the weighted mean position (sums in particle order, as numpy's
+    # matmul over the strided positions) and the sines and cosines of the headings
+    n_sets, m, _ = poses.shape
+    for b in range(n_sets):
+        sx = sy = 0.0
+        for i in range(m):
+            sx += w[i] * poses[b, i, 0]
+            sy += w[i] * poses[b, i, 1]
+            sin[b, i] = math.sin(poses[b, i, 2])
+            cos[b, i] = math.cos(poses[b, i, 2])
+        mean[b, 0], mean[b, 1] = sx, sy
+
+
+@kernel
+def _deviations(poses, w, mean, s, c, dev, dev_w):
+    # the circular mean heading, the deviations (heading wrapped) and the weighted ones
+    n_sets, m, _ = poses.shape
+    for b in range(n_sets):
+        mean[b, 2] = math.atan2(s[b], c[b])
+        for i in range(m):
+            for u in range(3):
+                d = poses[b, i, u] - mean[b, u]
+                dev[b, i, u] = wrap(d) if u == 2 else d
+                dev_w[b, i, u] = dev[b, i, u] * w[i]
 
 
 def pose_estimate(poses, weights, pose_covs=None):
     """Weighted mean and covariance of pose hypotheses.
+
+    Two compiled passes (mean position and trigonometry; deviations) around numpy's matrix
+    products for the weighted sums of the heading and of the covariance.
 
     Parameters
     ----------
@@ -27,13 +61,19 @@ def pose_estimate(poses, weights, pose_covs=None):
     -------
     mean : (..., 3); cov : (..., 3, 3)
     """
-    mean = np.empty(poses.shape[:-2] + (3,))
-    # matmul rather than einsum: einsum's per-call overhead dominates on these small stacks
-    mean[..., :2] = (weights @ poses[..., :2])
-    mean[..., 2] = circular_mean(poses[..., 2], weights, axis=-1)
-    dev = poses - mean[..., None, :]
-    dev[..., 2] = wrap_angle(dev[..., 2])
-    cov = np.swapaxes(dev * weights[:, None], -1, -2) @ dev
+    poses = np.ascontiguousarray(poses, dtype=np.float64)
+    weights = np.ascontiguousarray(weights, dtype=np.float64)
+    lead, m = poses.shape[:-2], poses.shape[-2]
+    flat = poses.reshape((-1, m, 3))
+    mean = np.empty(lead + (3,))
+    sin, cos = np.empty(lead + (m,)), np.empty(lead + (m,))
+    _position_and_trig(flat, weights, mean.reshape((-1, 3)), sin.reshape((-1, m)),
+                       cos.reshape((-1, m)))
+    s, c = np.atleast_1d(sin @ weights), np.atleast_1d(cos @ weights)
+    dev, dev_w = np.empty(poses.shape), np.empty(poses.shape)
+    _deviations(flat, weights, mean.reshape((-1, 3)), s.reshape(-1), c.reshape(-1),
+                dev.reshape((-1, m, 3)), dev_w.reshape((-1, m, 3)))
+    cov = np.swapaxes(dev_w, -1, -2) @ dev
     if pose_covs is not None:
         cov = cov + np.einsum("m,...mij->...ij", weights, pose_covs)
     return mean, cov
