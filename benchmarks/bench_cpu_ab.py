@@ -29,17 +29,16 @@ VARIANTS = ["fastslam1", "fastslam2", "ga_fastslam", "pso_fastslam", "ga_pso_fas
 
 def child(variants, m, repeats) -> dict:
     import numpy as np
-    import yaml
 
     sys.path.insert(0, str(HERE))
     from bench_variants import webmap_episode
     from reference_fastslam import reference_fastslam1
 
     from hybridslam.variants import run_variant
+    from testbed.app.config import variant_spec
 
     ep = webmap_episode()
-    specs = {v: yaml.safe_load((HERE.parent / "conf" / "variant" / f"{v}.yaml").read_text())
-             for v in variants}
+    specs = {v: variant_spec(v) for v in variants}  # the variant files composed over the schema
     best = {}
     for _ in range(repeats):
         for v in [*variants, "reference"]:
