@@ -17,6 +17,7 @@ import math
 import numba
 import numpy as np
 
+
 def kernel(fn):
     """Compile ``fn`` with numba: no Python objects, cached, the GIL released, numpy's float
     semantics (a division by zero gives inf or nan, as the numpy code did, never an exception)."""
