@@ -162,3 +162,25 @@ def test_reference_distances_are_zero_against_itself_and_measure_offsets():
     assert d["rmse_landmarks_ref_m"] == pytest.approx(2.0) and d["landmarks_ref_common"] == 2
     assert reference_distances(pose, ids, lm, pose, ids, lm, True)["rmse_landmarks_ref_m"] is None
 
+
+
+def _settings(*over):
+    return build_settings(compose_cfg(*over), list(over))
+
+
+def test_forest_draws_are_replicates_of_one_condition_and_navigation_keys_hold_the_planner():
+    nav = ("world=forest", "task=navigate", "sim.steer_by=estimate")
+    a, b = _settings(*nav, "seed=1", "world.seed=1"), _settings(*nav, "seed=2", "world.seed=2")
+    assert not np.array_equal(a.world.landmarks, b.world.landmarks)
+    # another draw of the same kind of forest: the same condition, another set-up
+    assert condition_key(a) == condition_key(b)
+    assert simulation_key(a) != simulation_key(b)
+    # another kind of forest, planner or task is another condition and set-up
+    for other in (("world.n_trees=40",), ("planner=prmstar",), ("task.claim_radius=0.3",)):
+        c = _settings(*nav, "seed=1", "world.seed=1", *other)
+        assert condition_key(c) != condition_key(a), other
+        assert simulation_key(c) != simulation_key(a), other
+    # a fixed world keeps its landmarks in the condition
+    w1, w2 = _settings("world=webmap", "seed=1"), _settings("world=webmap", "seed=2")
+    assert condition_key(w1) == condition_key(w2)
+    assert condition_key(w1) != condition_key(_settings("world=simple", "seed=1"))

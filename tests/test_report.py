@@ -119,3 +119,26 @@ def test_without_multirun_yaml_the_first_line_says_jobs_are_unchecked(tmp_path, 
 def test_load_runs_rejects_a_missing_folder(tmp_path):
     with pytest.raises(ReportError, match="not a directory"):
         load_runs([tmp_path / "nope"])
+
+
+def test_closed_loop_runs_pair_on_their_set_up_never_with_open_loop_runs(tmp_path):
+    base, other = [0.30, 0.50, 0.20, 0.40, 0.60], [0.20, 0.45, 0.25, 0.10, 0.30]
+    for seed in range(5):
+        # each estimator steered its own episode; the set-up (episode_key) is shared
+        for variant, v in (("fastslam1", base[seed]), ("ekf_slam", other[seed])):
+            _write(tmp_path / "runs", variant, seed, v, episode=f"{variant}-data-{seed}",
+                   steer_by="estimate", episode_key=f"setup-{seed}")
+        # an open-loop run whose data hash happens to equal a set-up key never joins them
+        _write(tmp_path / "runs", "fastslam2", seed, 9.0, episode=f"setup-{seed}",
+               steer_by="truth")
+    rows = {r["variant"]: r for r in _rows(tmp_path) if r["metric"] == "rmse_pose_m"}
+    assert rows["ekf_slam"]["paired"] == "True" and int(rows["ekf_slam"]["n_episodes"]) == 5
+    assert float(rows["ekf_slam"]["wilcoxon_p"]) == pytest.approx(
+        wilcoxon(base, other).pvalue)
+    assert rows["fastslam2"]["paired"] == "False"
+
+
+def test_a_closed_loop_run_without_an_episode_key_is_named(tmp_path, capsys):
+    _write(tmp_path / "runs", "fastslam1", 0, 0.3, steer_by="estimate")
+    assert main([str(tmp_path / "runs"), "--no-figures"]) == 2
+    assert "no episode_key" in capsys.readouterr().err

@@ -71,17 +71,33 @@ def cache_root(setting=None) -> Path:
     return Path(platformdirs.user_cache_dir("hybridslam", appauthor=False))
 
 
+#: generator keys that pick one draw of a random world, not the kind of world it is
+_DRAW_KEYS = ("seed", "attempt")
+
+
 def simulation_config(s, with_seed: bool = True) -> dict:
     """What decides a simulated episode, from the run's :class:`~testbed.app.config.Settings`.
 
     The world's ``source`` (a path) and ``generator`` (provenance of a random world, whose
     landmarks are included anyway) and ``sim.gui`` do not change the episode and are left out.
+    A navigation run (``task``) adds the task and the planner, which steer it.
+
+    ``with_seed=False`` gives the *condition*: everything but the seeds, so that replicates
+    pool. A random world (one with a ``generator``) is then its generator's parameters without
+    its seed: each draw of a ``forest`` is a replicate of the condition "a forest of this kind".
     """
-    world = {f.name: getattr(s.world, f.name) for f in fields(s.world)
-             if f.name not in ("source", "generator")}
+    if not with_seed and getattr(s.world, "generator", None):
+        world = {k: v for k, v in s.world.generator.items() if k not in _DRAW_KEYS}
+        world["name"] = s.world.name
+    else:
+        world = {f.name: getattr(s.world, f.name) for f in fields(s.world)
+                 if f.name not in ("source", "generator")}
     sim = {f.name: getattr(s.sim, f.name) for f in fields(s.sim) if f.name != "gui"}
     out = {"world": world, "robot": s.robot, "sensor": s.sensor, "noise": s.noise, "sim": sim,
            "controller": s.controller}
+    if getattr(s, "task", None) is not None:
+        out["task"] = s.task
+        out["planner"] = s.planner
     if with_seed:
         out["seed"] = s.seed
     return out

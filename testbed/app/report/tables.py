@@ -8,11 +8,14 @@
   ``ga_pso_fastslam generations=5``); runs without Hydra overrides add ``@M`` where a variant
   ran with several particle counts.
 - **Pairing.** Within a group, runs are paired on ``episode_sha256`` only: two runs saw the
-  same data exactly when it agrees. A label's runs on one episode (its filter seeds) are
+  same data exactly when it agrees. In closed loop (``steer_by: estimate``) the estimator
+  makes its own episode, so no two estimators share data; there runs pair on ``episode_key``,
+  the config that set the episode up (world, seed, noise, sim, task, planner, ...: everything
+  but the estimator), and never with open-loop runs. A label's runs on one episode (its filter seeds) are
   averaged first; their spread is the filter's Monte Carlo error, reported as the pooled
   within-episode standard deviation ``sqrt(mean_e s_e^2)``. The comparison uses the episodes
   the baseline and every paired label share; a label that shares no episode with the baseline
-  (e.g. a closed loop, whose episode depends on the filter) is reported unpaired.
+  is reported unpaired.
 - **Statistics** (:mod:`hybridslam.stats`): mean of the per-episode values with its 95 %
   Student-t margin, ``(baseline - variant) / baseline * 100`` of the means, two-sided paired
   Wilcoxon p over episodes; NEES mean (of the runs' ``nees_pose_mean``), median (of their
@@ -80,8 +83,8 @@ def labels(runs: list[Run]) -> list[str]:
 
 @dataclass
 class Group:
-    """The runs of one condition: ``runs[label][episode_sha256]`` is the list of that label's
-    runs on that episode (one per filter seed)."""
+    """The runs of one condition: ``runs[label][pairing_id]`` is the list of that label's
+    runs on that episode (one per filter seed; :func:`pairing_id`)."""
 
     name: str
     condition: str | None
@@ -97,6 +100,16 @@ def _natural(label: str):
     return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", label)]
 
 
+def pairing_id(m: dict) -> str:
+    """What pairs two runs (module docstring): the data, or in closed loop the set-up."""
+    if m.get("steer_by") == "estimate":
+        if not m.get("episode_key"):
+            raise ReportError(f"a closed-loop run of {m.get('variant')} (seed {m.get('seed')}) "
+                              "has no episode_key to pair on; rerun it")
+        return f"closed-loop:{m['episode_key']}"
+    return m["episode_sha256"]
+
+
 def build_groups(runs: list[Run]) -> list[Group]:
     """Runs by condition, label and episode; two runs of one label, episode and filter seed are
     an error naming both."""
@@ -105,7 +118,7 @@ def build_groups(runs: list[Run]) -> list[Group]:
         m = run.metrics
         cond = m.get("condition_key") or f"world:{m.get('world')}"
         g = by_condition.setdefault(cond, Group(str(m.get("world")), m.get("condition_key")))
-        episode_runs = g.runs[label].setdefault(m["episode_sha256"], [])
+        episode_runs = g.runs[label].setdefault(pairing_id(m), [])
         fs = m.get("filter_seed", m["seed"])
         for other in episode_runs:
             if other.metrics.get("filter_seed", other.metrics["seed"]) == fs:
