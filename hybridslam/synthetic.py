@@ -54,11 +54,14 @@ def simulate_episode(
     max_turn_rate : [rad/s]; at_waypoint : [m]
     odometry_std : ``[v, omega]`` standard deviations [m/s, rad/s]
     observation_std : ``[range, bearing]`` standard deviations [m, rad]
+        (zero: no noise; the recorded covariances are then floored at 1e-12)
     """
     landmarks = np.asarray(landmarks, dtype=float)
     waypoints = np.asarray(waypoints, dtype=float)
-    odometry_cov = np.diag(np.square(odometry_std))
-    observation_cov = np.diag(np.square(observation_std))
+    # the recorded covariances are floored at (1e-6)^2, as the physics testbed's, so that a
+    # noise-free episode (zero std) still records positive definite ones
+    odometry_cov = np.diag(np.maximum(np.square(odometry_std), 1e-12))
+    observation_cov = np.diag(np.maximum(np.square(observation_std), 1e-12))
     pose = np.asarray(initial_pose, dtype=float)
     truth, odo, obs = [], [], []
     target, loop = 0, 0

@@ -16,6 +16,7 @@ import yaml
 import testbed
 from hybridslam.datasets import DATASETS, MrclamOptions, load_mrclam
 from testbed.app import config, defaults
+from testbed.app.kinematic import EngineOptions
 from testbed.app.noise import FilterNoiseOptions
 from testbed.app.paths import conf_dir
 from testbed.nav.navigator import NavigateConfig
@@ -35,7 +36,7 @@ GROUPS = {
     "robot": (config.RobotSchema, (RobotConfig,)),
     "sensor": (config.SensorSchema, (SensorConfig,)),
     "noise": (config.NoiseSchema, (NoiseConfig, FilterNoiseOptions)),
-    "sim": (config.SimSchema, (SimConfig,)),
+    "sim": (config.SimSchema, (SimConfig, EngineOptions)),
     "controller": (config.ControllerSchema, (ControllerConfig,)),
     "faults": (config.FaultsSchema, (FaultConfig,)),
     "planner": (config.PlannerSchema, (PlannerConfig,)),

@@ -17,7 +17,7 @@ from testbed.app.report.runs import job_status
 
 PRESETS = {"comparison": 8 * 30 * 3, "tuning": 14 * 3 * 30, "particles": 3 * 6 * 10,
            "ga_generations": 6 * 10, "pso_iterations": 6 * 10, "runs": 2 * 30,
-           "equal_compute": 8 * 30}
+           "equal_compute": 8 * 30, "comparison_kinematic": 8 * 30}
 
 
 def _check(folder, n):

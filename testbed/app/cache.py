@@ -174,14 +174,17 @@ class CacheInfo:
         return f"episode cache: {self.status}"
 
 
-def cached_simulation(s, simulate, enabled: bool, root=None):
+def cached_simulation(s, simulate, enabled: bool, root=None, keys=None):
     """``simulate(s) -> (episode, result, extra)`` through the cache.
+
+    ``keys``: ``(episode_key, condition_key)`` of another generator (the kinematic source,
+    :mod:`testbed.app.kinematic`); default: the physics simulation's.
 
     Returns ``(episode, result, extra, CacheInfo)``. On a hit ``extra`` holds the stored
     simulator outcome (waypoints, contacts) and zero physics/sensing/control wall times (none
     was spent); ``CacheInfo.saved_wall_s`` is the wall time the original simulation took.
     """
-    key, cond = simulation_key(s), condition_key(s)
+    key, cond = keys if keys is not None else (simulation_key(s), condition_key(s))
 
     def fresh():
         episode, result, extra = simulate(s)

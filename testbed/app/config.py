@@ -20,7 +20,7 @@ group              schema derived from
 ``robot``          :class:`testbed.sim.robot.RobotConfig`
 ``sensor``         :class:`testbed.sim.sensor.SensorConfig`
 ``noise``          :class:`testbed.sim.odometry.NoiseConfig` + :class:`.noise.FilterNoiseOptions`
-``sim``            :class:`testbed.sim.simulate.SimConfig`
+``sim``            :class:`testbed.sim.simulate.SimConfig` + :class:`.kinematic.EngineOptions`
 ``controller``     :class:`testbed.sim.controller.ControllerConfig`
 ``dataset``        :class:`hybridslam.datasets.MrclamOptions`, ``VictoriaParkOptions``
                    (``dataset/NAME_schema``, named in each group file's defaults list)
@@ -68,6 +68,7 @@ from ..sim.sensor import SensorConfig
 from ..sim.simulate import SimConfig
 from ..sim.world_checks import check_world
 from ..sim.worlds import WorldSpec, load_world
+from .kinematic import EngineOptions, refuse_without_physics
 from .noise import EstimatorNoise, FilterNoiseOptions, noise_overridden
 from .paths import conf_dir
 
@@ -108,7 +109,7 @@ def schema_of(name: str, *config_classes, extra: tuple = ()):
 RobotSchema = schema_of("RobotSchema", RobotConfig)
 SensorSchema = schema_of("SensorSchema", SensorConfig)
 NoiseSchema = schema_of("NoiseSchema", NoiseConfig, FilterNoiseOptions)
-SimSchema = schema_of("SimSchema", SimConfig)
+SimSchema = schema_of("SimSchema", SimConfig, EngineOptions)
 ControllerSchema = schema_of("ControllerSchema", ControllerConfig)
 # one schema per loader of hybridslam.datasets.DATASETS, stored as dataset/NAME_schema
 DATASET_SCHEMAS = {
@@ -255,14 +256,17 @@ class Settings:
     invalid_readings: str = "drop"
     overwrite: bool = False
     resume: bool = False
+    engine: str = "pybullet"  # sim.engine: pybullet or kinematic (testbed.app.kinematic)
 
     @property
     def mode(self) -> str:
-        """The episode source (:data:`testbed.app.sources.SOURCES`): ``dataset``, ``replay``
-        or ``simulate``."""
+        """The episode source (:data:`testbed.app.sources.SOURCES`): ``dataset``, ``replay``,
+        ``kinematic`` (``sim.engine=kinematic``) or ``simulate``."""
         if self.dataset is not None:
             return "dataset"
-        return "replay" if self.episode is not None else "simulate"
+        if self.episode is not None:
+            return "replay"
+        return "kinematic" if self.engine == "kinematic" else "simulate"
 
 
 def _plain(node) -> dict:
@@ -295,7 +299,10 @@ def _build_settings(cfg, overrides: list) -> Settings:
     noise = from_mapping(NoiseConfig, {k: v for k, v in n.items() if k not in filter_keys})
     assumed = from_mapping(FilterNoiseOptions, {k: v for k, v in n.items() if k in filter_keys})
     odo_cfg, obs_cfg = noise_overridden(overrides)
-    sim = from_mapping(SimConfig, _plain(cfg.sim))
+    sim_keys = _plain(cfg.sim)
+    engine = from_mapping(EngineOptions, {k: sim_keys.pop(k) for k in ("engine",)
+                                          if k in sim_keys}).engine
+    sim = from_mapping(SimConfig, sim_keys)
     sensor = from_mapping(SensorConfig, _plain(cfg.sensor))
     variant = _plain(cfg.variant)
     if "particles" in variant:
@@ -334,6 +341,9 @@ def _build_settings(cfg, overrides: list) -> Settings:
         raise ConfigError("world.KEY overrides apply to the world group, not to a world file "
                           f"'{world_file}'; edit the file instead")
     faults = from_mapping(FaultConfig, _plain(cfg.faults), "faults") if "faults" in cfg else None
+    if engine == "kinematic" and (episode is not None or dataset is not None):
+        raise ConfigError("sim.engine=kinematic generates an episode of the world; it cannot "
+                          "go with episode= or dataset=")
     if faults is not None and faults.active and (episode is not None or dataset is not None):
         raise ConfigError("faults are injected into the simulation; a replayed episode or a "
                           "dataset cannot take them (use faults=none)")
@@ -376,7 +386,10 @@ def _build_settings(cfg, overrides: list) -> Settings:
         invalid_readings=invalid_readings,
         overwrite=bool(cfg.get("overwrite", False)),
         resume=bool(cfg.get("resume", False)),
+        engine=engine,
     )
+    if settings.mode == "kinematic":
+        refuse_without_physics(settings)
     if settings.task is not None:
         settings.task.goal_array(settings.world.goals)  # the goals exist and are [x, y] pairs
     return settings

@@ -28,7 +28,8 @@ def _groups():
     yield "sensor", config.SensorSchema, "testbed.sim.sensor.SensorConfig"
     yield "noise", config.NoiseSchema, ("testbed.sim.odometry.NoiseConfig + "
                                         "testbed.app.noise.FilterNoiseOptions")
-    yield "sim", config.SimSchema, "testbed.sim.simulate.SimConfig"
+    yield "sim", config.SimSchema, ("testbed.sim.simulate.SimConfig + "
+                                    "testbed.app.kinematic.EngineOptions")
     yield "controller", config.ControllerSchema, "testbed.sim.controller.ControllerConfig"
     yield "faults", config.FaultsSchema, "testbed.sim.faults.FaultConfig"
     yield "planner", config.PlannerSchema, "testbed.nav.planner.PlannerConfig"

@@ -97,10 +97,12 @@ def incomplete_reasons(metrics: dict) -> list[str]:
     missed goals and collisions are what it measures (goal_share, collision_events): leaving
     such runs out of a report would keep only the estimators' successes."""
     reasons = []
-    if metrics.get("mode") != "simulate" or "goals_total" in metrics:
+    if metrics.get("mode") not in ("simulate", "kinematic") or "goals_total" in metrics:
         return reasons
     if metrics.get("waypoints_reached") is False:
-        reasons.append(f"timed out (sim.max_duration_s) after {metrics.get('waypoints_visited')} "
+        visited = metrics.get("waypoints_visited")  # None: the kinematic source does not count
+        reasons.append(f"timed out (sim.max_duration_s) after "
+                       f"{'some' if visited is None else visited} "
                        f"of {metrics.get('waypoints_total')} waypoints")
     if metrics.get("landmark_contacts"):
         reasons.append(f"{metrics['landmark_contacts']} step(s) in contact with landmark(s) "

@@ -5,6 +5,8 @@ mode           chosen by                                    the episode
 =============  ===========================================  ===================================
 ``simulate``   neither ``episode`` nor ``dataset`` set       a pybullet simulation of ``world``
                                                             (closed loop: the filter steers)
+``kinematic``  ``sim.engine=kinematic``                     the kinematic generator on ``world``
+                                                            (:mod:`testbed.app.kinematic`)
 ``replay``     ``episode=PATH``                              a recorded ``.npz``
 ``dataset``    ``dataset=mrclam`` / ``dataset=victoria_park`` a recorded dataset's loader
 =============  ===========================================  ===================================
@@ -151,6 +153,23 @@ def _simulate(s, collect, filter_seed):
     return sim.episode, result, extra
 
 
+def from_kinematic(s, collect=(), ev=None) -> Sourced:
+    """Generate ``s.world``'s kinematic episode (:mod:`testbed.app.kinematic`), through the
+    episode cache when ``ev.cache``, under a key of its own (it names the engine)."""
+    from .cache import WALL_KEYS, cached_simulation
+    from .kinematic import kinematic_episode, kinematic_key
+
+    keys = kinematic_key(s)
+    episode, _, extra, info = cached_simulation(
+        s, kinematic_episode, ev is not None and ev.cache, None if ev is None else ev.cache_dir,
+        keys=keys)
+    # a hit reports the physics timers as zero; a kinematic episode has none
+    extra = {k: v for k, v in extra.items() if k not in WALL_KEYS}
+    extra["engine"] = "kinematic"
+    return Sourced(episode, None, extra, s.world.name, "truth", recorded=False, cache=info,
+                   keys=keys)
+
+
 def _world_name(episode: Episode, path: Path) -> str:
     world = episode.meta.get("world")
     if isinstance(world, dict) and world.get("name"):
@@ -180,6 +199,7 @@ def from_dataset(s, collect=(), ev=None) -> Sourced:
 
 SOURCES: dict[str, Callable[..., Sourced]] = {
     "simulate": from_simulation,
+    "kinematic": from_kinematic,
     "replay": from_replay,
     "dataset": from_dataset,
 }
