@@ -121,3 +121,16 @@ def test_preset_episodes_are_the_earlier_kinematic_tables(tmp_path):
         assert np.array_equal(new[name], was[name]), name
     assert np.allclose(ep.odometry, old.odometry, rtol=0, atol=1e-15)
     assert ep.n_steps == 8894  # docs/results.md, Protocol: one loop is 8894 control steps
+
+
+def test_the_report_names_a_kinematic_group(tmp_path):
+    from testbed.app.report.runs import Run
+    from testbed.app.report.tables import build_groups
+
+    def one(engine, cond):
+        m = {"variant": "fastslam1", "seed": 1, "particles": 10, "episode_sha256": cond * 8,
+             "world": "webmap", "condition_key": cond * 8}
+        return Run(tmp_path / cond / "metrics.json", {**m, **engine})
+
+    groups = build_groups([one({"engine": "kinematic"}, "a"), one({}, "b")])
+    assert sorted(g.name for g in groups) == ["webmap", "webmap (kinematic)"]

@@ -104,7 +104,9 @@ def build_groups(runs: list[Run]) -> list[Group]:
     for run, label in zip(runs, labels(runs), strict=True):
         m = run.metrics
         cond = m.get("condition_key") or f"world:{m.get('world')}"
-        g = by_condition.setdefault(cond, Group(str(m.get("world")), m.get("condition_key")))
+        # a kinematic episode (sim.engine=kinematic) says so in its group's name
+        name = str(m.get("world")) + (f" ({m['engine']})" if m.get("engine") else "")
+        g = by_condition.setdefault(cond, Group(name, m.get("condition_key")))
         episode_runs = g.runs[label].setdefault(m["episode_sha256"], [])
         fs = m.get("filter_seed", m["seed"])
         for other in episode_runs:
