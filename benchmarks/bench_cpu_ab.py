@@ -6,7 +6,9 @@ bandwidth contention). Each child process builds the webmap episode, then runs e
 (M particles) and the plain numpy reference (``reference_fastslam.py``) ``--repeats`` times in
 turn, and reports the least CPU time per control step of each; the parent alternates children
 of this checkout and of ``--before DIR`` (another ``hybridslam`` first on ``PYTHONPATH``)
-``--rounds`` times and keeps the least of all::
+``--rounds`` times and keeps the least of all. The variants' specs are composed once, by this
+checkout's ``testbed`` in the parent, and handed to the children as JSON, so a "before" library
+needs no matching ``testbed``::
 
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_cpu_ab.py --before DIR
         [--particles 100] [--repeats 2] [--rounds 2] [--variants ...]
@@ -27,7 +29,7 @@ VARIANTS = ["fastslam1", "fastslam2", "ga_fastslam", "pso_fastslam", "ga_pso_fas
             "ga_pso_fastslam_c"]
 
 
-def child(variants, m, repeats) -> dict:
+def child(specs: dict, m, repeats) -> dict:
     import numpy as np
 
     sys.path.insert(0, str(HERE))
@@ -35,10 +37,9 @@ def child(variants, m, repeats) -> dict:
     from reference_fastslam import reference_fastslam1
 
     from hybridslam.variants import run_variant
-    from testbed.app.config import variant_spec
 
     ep = webmap_episode()
-    specs = {v: variant_spec(v) for v in variants}  # the variant files composed over the schema
+    variants = list(specs)
     best = {}
     for _ in range(repeats):
         for v in [*variants, "reference"]:
@@ -58,11 +59,19 @@ def main(argv=None) -> int:
     ap.add_argument("--particles", type=int, default=100)
     ap.add_argument("--repeats", type=int, default=2)
     ap.add_argument("--rounds", type=int, default=2)
-    ap.add_argument("--child", action="store_true", help=argparse.SUPPRESS)
+    ap.add_argument("--child", default=None, help=argparse.SUPPRESS)  # JSON specs
     args = ap.parse_args(argv)
     if args.child:
-        print(json.dumps(child(args.variants, args.particles, args.repeats)))
+        specs = json.loads(Path(args.child).read_text())
+        print(json.dumps(child(specs, args.particles, args.repeats)))
         return 0
+    import tempfile
+
+    from testbed.app.config import variant_spec
+
+    # the variant files composed over the schema, once, by this checkout
+    spec_file = Path(tempfile.mkdtemp()) / "specs.json"
+    spec_file.write_text(json.dumps({v: variant_spec(v) for v in args.variants}))
     libs = [("after", None)] + ([("before", args.before)] if args.before else [])
     best: dict = {}
     for _ in range(args.rounds):
@@ -71,9 +80,8 @@ def main(argv=None) -> int:
             if lib:
                 env["PYTHONPATH"] = str(Path(lib).resolve()) + os.pathsep + env.get(
                     "PYTHONPATH", "")
-            cmd = [sys.executable, str(Path(__file__).resolve()), "--child", "--variants",
-                   *args.variants, "--particles", str(args.particles), "--repeats",
-                   str(args.repeats)]
+            cmd = [sys.executable, str(Path(__file__).resolve()), "--child", str(spec_file),
+                   "--particles", str(args.particles), "--repeats", str(args.repeats)]
             out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True)
             for v, us in json.loads(out.stdout.strip().splitlines()[-1]).items():
                 best[label, v] = min(best.get((label, v), float("inf")), us)

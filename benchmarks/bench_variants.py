@@ -20,7 +20,6 @@ import yaml
 
 from hybridslam.synthetic import simulate_episode
 from hybridslam.variants import run_variant
-from testbed.app.config import variant_spec
 
 ROOT = Path(__file__).resolve().parents[1]
 VARIANTS = ["fastslam1", "fastslam2", "ga_fastslam", "pso_fastslam", "ga_pso_fastslam",
@@ -36,6 +35,8 @@ def webmap_episode(seed=0, loops=1):
 def bench(variants, particles, repeats, seed=0):
     """Rows ``(variant, M, us per step, ratio to FastSLAM 1.0)``; the repeats go round all
     variants in turn, so a burst of load elsewhere on the machine hits them alike."""
+    from testbed.app.config import variant_spec
+
     ep = webmap_episode(seed)
     specs = {}
     for name in variants:

@@ -17,6 +17,9 @@ import math
 import numba
 import numpy as np
 
+# log(2 pi), as hybridslam.gaussian has it
+LOG_2PI = float(np.log(2.0 * np.pi))
+
 
 def kernel(fn):
     """Compile ``fn`` with numba: no Python objects, cached, the GIL released, numpy's float
@@ -105,3 +108,65 @@ def log_sum_exp(lw, scale):
     for i in range(m):
         buf[i] = math.exp(scale * lw[i] - top)
     return top + math.log(pairwise_sum(buf, 0, m))
+
+
+@kernel
+def matmul_into(a, b, out):
+    """``out = a @ b`` for small 2-D float arrays, each entry summed over k in ascending order
+    (a kernel's form of numpy's product of tiny matrices; the last bits may differ from BLAS)."""
+    n, p = a.shape
+    q = b.shape[1]
+    for r in range(n):
+        for c in range(q):
+            acc = a[r, 0] * b[0, c]
+            for k in range(1, p):
+                acc += a[r, k] * b[k, c]
+            out[r, c] = acc
+
+
+@kernel
+def matmul_bt_into(a, b, out):
+    """``out = a @ b.T`` for small 2-D float arrays (as :func:`matmul_into`)."""
+    n, p = a.shape
+    q = b.shape[0]
+    for r in range(n):
+        for c in range(q):
+            acc = a[r, 0] * b[c, 0]
+            for k in range(1, p):
+                acc += a[r, k] * b[c, k]
+            out[r, c] = acc
+
+
+@kernel
+def cholesky3_into(a, jitter, out):
+    """Lower Cholesky factor of ``a + jitter I`` (3, 3) from its lower triangle; returns False
+    (``out`` undefined) when the matrix is not positive definite."""
+    d0 = a[0, 0] + jitter
+    if not d0 > 0.0:
+        return False
+    l00 = math.sqrt(d0)
+    l10 = a[1, 0] / l00
+    l20 = a[2, 0] / l00
+    d1 = a[1, 1] + jitter - l10 * l10
+    if not d1 > 0.0:
+        return False
+    l11 = math.sqrt(d1)
+    l21 = (a[2, 1] - l20 * l10) / l11
+    d2 = a[2, 2] + jitter - l20 * l20 - l21 * l21
+    if not d2 > 0.0:
+        return False
+    out[0, 0], out[0, 1], out[0, 2] = l00, 0.0, 0.0
+    out[1, 0], out[1, 1], out[1, 2] = l10, l11, 0.0
+    out[2, 0], out[2, 1], out[2, 2] = l20, l21, math.sqrt(d2)
+    return True
+
+
+@kernel
+def log_gaussian3(d, chol):
+    """``log N(d; 0, L L^T)`` of a (3,) difference with the lower factor ``chol`` (3, 3)."""
+    s0 = d[0] / chol[0, 0]
+    s1 = (d[1] - chol[1, 0] * s0) / chol[1, 1]
+    s2 = (d[2] - chol[2, 0] * s0 - chol[2, 1] * s1) / chol[2, 2]
+    logdet = 2.0 * (math.log(chol[0, 0]) + math.log(chol[1, 1]) + math.log(chol[2, 2]))
+    return -0.5 * (s0 * s0 + s1 * s1 + s2 * s2 + logdet + 3.0 * LOG_2PI)
+

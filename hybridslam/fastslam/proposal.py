@@ -15,7 +15,9 @@ Robotics table 13.3)
 
         w *= p(x_t | x_t-1, u_t) / q(x_t)        (the likelihood enters through the commit)
 
-    as in Bailey and Nieto's toolbox (``sample_proposal``).
+    as in Bailey and Nieto's toolbox (``sample_proposal``). The refinement and the sampling are
+    one compiled kernel (:mod:`hybridslam.fastslam.refined`), the covariance growth another
+    (:func:`~hybridslam.models.motion.grow_pose_covs`).
 
 A proposal has ``predict(particles, prior_mean, odometry, dt, rng, cov_scale=None) -> (path,
 prior_mean, path_covs)`` (``cov_scale`` (B,): a factor on each step's odometry covariance),
@@ -27,13 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..angles import wrap_angle
-from ..gaussian import inv2, log_gaussian, sandwich
-from ..models.motion import block_pose_cov, motion_jacobians, propagate, propagate_block
-from ..models.observation import innovation, observation_jacobians, predict_observation
-
-# a floor on pose covariances so that a Cholesky factor exists after zero-length steps
-_POSE_JITTER = 1e-12 * np.eye(3)
+from ..models.motion import block_pose_cov, grow_pose_covs, propagate, propagate_block
+from .refined import refine_and_sample
 
 
 class MotionProposal:
@@ -75,23 +72,12 @@ class RefinedProposal:
         """Propagate the Gaussians' means and covariances through ``B`` steps; returns the
         (B, M, 3) mean path, the prior mean and the (B, M, 3, 3) covariances per step."""
         path = propagate_block(p.poses, odometry, dt)
-        covs = self._grow_pose_covs(p, p.poses, path, odometry, dt, cov_scale)
+        # P_k = G P_k-1 G^T + V odometry_cov V^T, linearised along the mean path
+        covs = grow_pose_covs(p.poses, path, odometry, dt, self.odometry_cov, p.pose_covs,
+                              cov_scale)
+        p.pose_covs = covs[-1].copy()
         p.poses = path[-1].copy()
         return path, p.poses, covs
-
-    def _grow_pose_covs(self, p, start, path, odometry, dt, cov_scale=None):
-        # P_k = G P_k-1 G^T + V odometry_cov V^T, linearised along the mean path (a loop over
-        # the block's steps; every particle at once)
-        P = p.pose_covs
-        before = np.concatenate([start[None], path[:-1]], axis=0)
-        stack = np.empty((odometry.shape[0],) + P.shape)
-        for b in range(odometry.shape[0]):
-            G, V = motion_jacobians(before[b], odometry[b, 0], odometry[b, 1], dt[b])
-            Q = self.odometry_cov if cov_scale is None else cov_scale[b] * self.odometry_cov
-            P = sandwich(G, P) + sandwich(V, Q)
-            stack[b] = P
-        p.pose_covs = P
-        return stack
 
     def carried_pose_covs(self, p):
         return p.pose_covs
@@ -103,39 +89,15 @@ class RefinedProposal:
         p.log_weights = p.log_weights + self._sample(ctx)
 
     def _sample(self, ctx) -> np.ndarray:
+        # one compiled pass over the particles (hybridslam.fastslam.refined); the normals are
+        # drawn here, (M, 3, 1) as before, so the generator is consumed as it was
         p, epoch = ctx.particles, ctx.epoch
-        mean = p.poses.copy()
-        P = p.pose_covs.copy()
-        R = ctx.observation_cov
-        for j in range(epoch.z.shape[0]):  # observations in turn, every particle at once
-            k = epoch.known[:, j]
-            if not k.any():
-                continue
-            mu, S = epoch.mu[:, j], epoch.S[:, j]
-            z_pred = predict_observation(mean, mu)
-            Hx, Hm = observation_jacobians(mean, mu)
-            # pose EKF update with the landmark's uncertainty folded into the noise
-            noise = sandwich(Hm, S) + R
-            S_z = sandwich(Hx, P) + noise
-            K = P @ np.swapaxes(Hx, -1, -2) @ inv2(S_z)  # (M, 3, 2)
-            nu = innovation(epoch.z[j], z_pred)
-            new_mean = mean + (K @ nu[:, :, None])[..., 0]
-            new_mean[:, 2] = wrap_angle(new_mean[:, 2])
-            I_KH = np.eye(3) - K @ Hx
-            new_P = sandwich(I_KH, P) + sandwich(K, noise)
-            mean = np.where(k[:, None], new_mean, mean)
-            P = np.where(k[:, None, None], new_P, P)
-        chol = np.linalg.cholesky(P + _POSE_JITTER)
-        x = mean + (chol @ ctx.rng.standard_normal((p.size, 3, 1)))[..., 0]
-        x[:, 2] = wrap_angle(x[:, 2])
-        d_prior = x - epoch.prior_mean
-        d_prior[:, 2] = wrap_angle(d_prior[:, 2])
-        d_prop = x - mean
-        d_prop[:, 2] = wrap_angle(d_prop[:, 2])
-        log_prior = log_gaussian(d_prior, 0.0, epoch.prior_cov + _POSE_JITTER)
-        log_prop = log_gaussian(d_prop, 0.0, P + _POSE_JITTER)
+        normals = ctx.rng.standard_normal((p.size, 3, 1))[..., 0]
+        x, log_w = refine_and_sample(p.poses, p.pose_covs, epoch.z, epoch.mu, epoch.S,
+                                     epoch.known, ctx.observation_cov, normals,
+                                     epoch.prior_mean, epoch.prior_cov)
         p.poses = x
-        return log_prior - log_prop
+        return log_w
 
 
 def _motion(odometry_cov, track_prior):

@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from ..angles import wrap, wrap_angle
-from ..compiled import kernel
+from ..compiled import kernel, matmul_bt_into, matmul_into
 
 
 def unicycle_step(poses, v, omega, dt):
@@ -142,6 +142,79 @@ def motion_jacobians(poses, v, omega, dt):
     V[..., 1, 1] = 0.5 * v * dt * dt * c
     V[..., 2, 1] = dt
     return G, V
+
+
+@kernel
+def _grow_covs(P0, start, path, odometry, dt, Q, scale, out):
+    # per particle, step by step: P = (G P) G^T + (V Qk) V^T with the Jacobians of
+    # motion_jacobians at the pose before the step (products summed in ascending k)
+    b_steps, m = path.shape[0], path.shape[1]
+    P = np.empty((3, 3))
+    G = np.eye(3)
+    V = np.zeros((3, 2))
+    Qk = np.empty((2, 2))
+    GP = np.empty((3, 3))
+    VQ = np.empty((3, 2))
+    A = np.empty((3, 3))
+    W = np.empty((3, 3))
+    for i in range(m):
+        for u in range(3):
+            for w in range(3):
+                P[u, w] = P0[i, u, w]
+        for k in range(b_steps):
+            theta = start[i, 2] if k == 0 else path[k - 1, i, 2]
+            v, omega, h = odometry[k, 0], odometry[k, 1], dt[k]
+            theta_m = theta + 0.5 * omega * h
+            c, s = math.cos(theta_m), math.sin(theta_m)
+            G[0, 2] = -v * h * s
+            G[1, 2] = v * h * c
+            V[0, 0] = h * c
+            V[1, 0] = h * s
+            V[0, 1] = -0.5 * v * h * h * s
+            V[1, 1] = 0.5 * v * h * h * c
+            V[2, 1] = h
+            for u in range(2):
+                for w in range(2):
+                    Qk[u, w] = scale[k] * Q[u, w]
+            matmul_into(G, P, GP)
+            matmul_bt_into(GP, G, A)
+            matmul_into(V, Qk, VQ)
+            matmul_bt_into(VQ, V, W)
+            for u in range(3):
+                for w in range(3):
+                    P[u, w] = A[u, w] + W[u, w]
+                    out[k, i, u, w] = P[u, w]
+
+
+def grow_pose_covs(start, path, odometry, dt, odometry_cov, P0, cov_scale=None):
+    """The linearised pose covariance after each step of a block (one compiled loop).
+
+    ``P_k = G_k P_k-1 G_k^T + V_k (cov_scale[k] odometry_cov) V_k^T`` with the Jacobians of
+    :func:`motion_jacobians` at the mean pose before step k; :func:`block_pose_cov` gives the
+    last one alone.
+
+    Parameters
+    ----------
+    start : (M, 3) mean poses before the block; path : (B, M, 3) after each step
+    odometry : (B, 2) [m/s, rad/s]; dt : (B,) [s]; odometry_cov : (2, 2)
+    P0 : (M, 3, 3) the covariance before the block
+    cov_scale : (B,) or None, factor on step k's ``odometry_cov``
+
+    Returns
+    -------
+    (B, M, 3, 3) the covariance after each step.
+    """
+    b = odometry.shape[0]
+    scale = np.ones(b) if cov_scale is None else np.asarray(cov_scale, dtype=np.float64)
+    out = np.empty((b,) + np.shape(P0))
+    _grow_covs(np.ascontiguousarray(P0, dtype=np.float64),
+               np.ascontiguousarray(start, dtype=np.float64),
+               np.ascontiguousarray(path, dtype=np.float64),
+               np.ascontiguousarray(odometry, dtype=np.float64),
+               np.ascontiguousarray(dt, dtype=np.float64),
+               np.ascontiguousarray(odometry_cov, dtype=np.float64),
+               np.ascontiguousarray(scale), out)
+    return out
 
 
 def block_pose_cov(start, path, odometry, dt, odometry_cov, P0, cov_scale=None):
