@@ -16,7 +16,8 @@ from collections.abc import Mapping
 
 import numpy as np
 
-from hybridslam.errors import ConfigError
+from hybridslam.compiled import kernel
+from hybridslam.errors import ConfigError, InputError
 
 
 def _name(owner: str, key: str) -> str:
@@ -132,25 +133,46 @@ def from_mapping(cls, mapping: Mapping | None, source: str = ""):
         raise
 
 
+@kernel
+def _all_finite(flat):
+    for v in flat:
+        if not math.isfinite(v):
+            return False
+    return True
+
+
+@kernel
+def count_below(flat, bound):
+    """How many entries of a 1-D array are below ``bound`` (one pass, for range checks on the
+    filter's hot path)."""
+    n = 0
+    for v in flat:
+        if v < bound:
+            n += 1
+    return n
+
+
 def check_finite_array(where: str, name: str, value, shape_tail: tuple = ()) -> np.ndarray:
     """``value`` as a float array whose trailing shape is ``shape_tail`` (rows first), every
     entry finite; else :class:`~hybridslam.errors.InputError` naming ``where``, the argument
     and the first bad row (``FastSLAM.predict: odometry row 3 is [nan, 0.1]``)."""
-    from hybridslam.errors import InputError
-
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError) as err:
-        raise InputError(f"{where}: {name} must be numbers, got {value!r}") from err
+    if type(value) is np.ndarray and value.dtype == np.float64:
+        arr = value  # what np.asarray returns for it, without the call (the filter's hot path)
+    else:
+        try:
+            arr = np.asarray(value, dtype=float)
+        except (TypeError, ValueError) as err:
+            raise InputError(f"{where}: {name} must be numbers, got {value!r}") from err
     if shape_tail:
         if arr.size % math.prod(shape_tail) and arr.size:
             tail = ", ".join(map(str, shape_tail))
             raise InputError(f"{where}: {name} must have shape (N, {tail}), got {arr.shape}")
-        arr = arr.reshape((-1,) + tuple(shape_tail))
-    else:
+        if arr.ndim != len(shape_tail) + 1 or arr.shape[1:] != tuple(shape_tail):
+            arr = arr.reshape((-1,) + tuple(shape_tail))
+    elif arr.ndim != 1:
         arr = arr.reshape(-1)
-    bad = ~np.isfinite(arr)
-    if bad.any():
+    if not _all_finite(arr.reshape(-1)):
+        bad = ~np.isfinite(arr)
         rows = bad.reshape(arr.shape[0], -1).any(axis=1)
         k = int(np.argmax(rows))
         raise InputError(f"{where}: {name} holds {int(rows.sum())} non-finite row(s), the first "

@@ -65,15 +65,18 @@ def pose_estimate(poses, weights, pose_covs=None):
     weights = np.ascontiguousarray(weights, dtype=np.float64)
     lead, m = poses.shape[:-2], poses.shape[-2]
     flat = poses.reshape((-1, m, 3))
-    mean = np.empty(lead + (3,))
-    sin, cos = np.empty(lead + (m,)), np.empty(lead + (m,))
-    _position_and_trig(flat, weights, mean.reshape((-1, 3)), sin.reshape((-1, m)),
-                       cos.reshape((-1, m)))
-    s, c = np.atleast_1d(sin @ weights), np.atleast_1d(cos @ weights)
-    dev, dev_w = np.empty(poses.shape), np.empty(poses.shape)
-    _deviations(flat, weights, mean.reshape((-1, 3)), s.reshape(-1), c.reshape(-1),
-                dev.reshape((-1, m, 3)), dev_w.reshape((-1, m, 3)))
-    cov = np.swapaxes(dev_w, -1, -2) @ dev
+    n = flat.shape[0]
+    mean = np.empty((n, 3))
+    trig = np.empty((2, n, m))  # sines, cosines: one allocation
+    _position_and_trig(flat, weights, mean, trig[0], trig[1])
+    # the weighted sums of the heading's sine and cosine, in their former shapes lead + (m,)
+    # (a dot product for one set, a matrix-vector product for many: the same BLAS calls)
+    s = trig[0].reshape(lead + (m,)) @ weights
+    c = trig[1].reshape(lead + (m,)) @ weights
+    dev = np.empty((2, n, m, 3))  # deviations, weighted deviations
+    _deviations(flat, weights, mean, np.reshape(s, -1), np.reshape(c, -1), dev[0], dev[1])
+    cov = np.swapaxes(dev[1].reshape(poses.shape), -1, -2) @ dev[0].reshape(poses.shape)
+    mean = mean.reshape(lead + (3,))
     if pose_covs is not None:
         cov = cov + np.einsum("m,...mij->...ij", weights, pose_covs)
     return mean, cov

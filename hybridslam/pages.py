@@ -20,6 +20,8 @@ import weakref
 import numpy as np
 
 PAGE = 16  # slots per page: a page is 16 x 49 bytes
+_NO_PAGES = np.zeros(0, dtype=np.int64)
+_NO_PAGES.flags.writeable = False
 
 
 class PagePool:
@@ -44,12 +46,14 @@ class PagePool:
 
     def alloc(self, n: int) -> np.ndarray:
         """``n`` unused page ids (their content is arbitrary: the caller copies into them)."""
+        if not n:  # the usual write: every page it touches is the writer's already
+            return _NO_PAGES
         if self._free.size < n:
             self._reclaim()
             # keep a quarter free after a reclaim, so that reclaims stay rare (amortised)
             if self._free.size < max(n, self.size // 4):
                 self._grow(max(2 * self.size, self.size + n))
-        out = self._free[-n:][::-1].copy() if n else np.zeros(0, dtype=np.int64)
+        out = self._free[-n:][::-1].copy()
         self._free = self._free[: self._free.size - n]
         return out
 

@@ -231,6 +231,21 @@ _NO_MU, _NO_S = np.empty((0, 2)), np.empty((0, 2, 2))
 
 
 @kernel
+def distinct_count(labels):
+    """How many distinct values a 1-D array of non-negative integers holds (the ancestors
+    alive: ``count_nonzero(bincount(labels))`` in one pass)."""
+    if labels.shape[0] == 0:
+        return 0
+    seen = np.zeros(labels.max() + 1, np.bool_)
+    n = 0
+    for v in labels:
+        if not seen[v]:
+            seen[v] = True
+            n += 1
+    return n
+
+
+@kernel
 def _gather(page_table, slots, means, covs, known, mu, S, kn):
     m, j = slots.shape
     for i in range(m):

@@ -55,6 +55,16 @@ def split_epochs(obs_step, obs_id):
     return epochs
 
 
+def _epochs_of_step(step, ids):
+    """:func:`split_epochs` of one step's observations: the usual case, each known id at most
+    once, is one epoch of all rows, found without numpy's set routines."""
+    id_list = ids.tolist()
+    known = [i for i in id_list if i >= 0]
+    if id_list and len(set(known)) == len(known):
+        return [(step, np.arange(len(id_list)))]
+    return split_epochs(np.full(len(ids), step), ids)
+
+
 class OnlineRun:
     """Drive a filter step by step and record what the collectors collect (module docstring).
 
@@ -111,7 +121,7 @@ class OnlineRun:
         f = self.filter
         ids = np.asarray(ids)
         if self.config.association == "known":
-            epochs = split_epochs(np.full(len(ids), step), ids)
+            epochs = _epochs_of_step(step, ids)
         else:
             # the ids are not used at all: one scan, whatever they say
             epochs = [(step, np.arange(len(ids)))]

@@ -75,7 +75,7 @@ def commit(particles, epoch: Epoch, observation_cov, mask=None, extra_log_weight
     rows = np.arange(p.size)[sel][:, None]
     slots = epoch.slots[sel]
     if epoch.used is None:
-        p.scatter(np.broadcast_to(rows, slots.shape), slots, mu, S)
+        p.scatter(np.repeat(rows[:, 0], slots.shape[1]), slots, mu, S)  # pairs row-major
     else:
         # ignored observations share arbitrary slots: write only the used ones
         r, c = np.nonzero(epoch.used[sel])

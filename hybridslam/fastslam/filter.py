@@ -30,9 +30,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..angles import wrap_angle
-from ..checks import check_finite_array
+from ..checks import check_finite_array, count_below
 from ..errors import ConfigError, InputError
-from ..particles import ParticleSet
+from ..particles import ParticleSet, distinct_count
 from ..resampling import ResamplingPolicy, effective_sample_size
 from .epoch import Epoch, EpochContext, EpochRecord
 from .proposal import MotionProposal, make_proposal
@@ -140,7 +140,7 @@ class FastSLAM:
         if dt.shape[0] != odometry.shape[0]:
             raise InputError(f"FastSLAM.predict: odometry has {odometry.shape[0]} rows but dt "
                              f"{dt.shape[0]}")
-        if np.any(dt < 0):
+        if count_below(dt, 0.0):
             raise InputError(f"FastSLAM.predict: dt must be >= 0 s, got {dt[dt < 0][0]!r}")
         if cov_scale is not None:
             cov_scale = check_finite_array("FastSLAM.predict", "cov_scale", cov_scale)
@@ -176,13 +176,14 @@ class FastSLAM:
                                                                               np.integer)):
             raise InputError(f"FastSLAM.update: ids must be {z.shape[0]} integers (one per row "
                              f"of z), got {ids.dtype} shape {ids.shape}")
-        if len(np.unique(ids)) != len(ids):
+        id_list = ids.tolist()  # a handful of ids: Python's set beats numpy's unique here
+        if len(set(id_list)) != len(id_list):
             raise ConfigError("an epoch must observe each landmark id at most once; split it")
-        if np.any(ids < 0):
+        if id_list and min(id_list) < 0:
             raise ConfigError(
                 "observations with unknown association (id -1) need association=unknown"
             )
-        slots = np.broadcast_to(self.slots_for_ids(ids), (self.particles.size, len(ids)))
+        slots = np.repeat(self.slots_for_ids(ids)[None], self.particles.size, axis=0)
         return self.update_slots(z, slots)
 
     def update_unknown(self, z) -> EpochReport:
@@ -244,7 +245,7 @@ class FastSLAM:
         return EpochReport(
             neff=float(neff),
             resampled=idx is not None,
-            ancestors=int(np.count_nonzero(np.bincount(self.particles.ancestors))),
+            ancestors=distinct_count(self.particles.ancestors),
             record=ctx.record,
         )
 
@@ -255,4 +256,4 @@ class FastSLAM:
             self.prior_mean = p.poses.copy()
             p.pose_covs = np.zeros_like(p.pose_covs)
         # keep weights near zero in the log domain (only their differences matter)
-        p.log_weights = p.log_weights - np.max(p.log_weights)
+        p.log_weights = p.log_weights - p.log_weights.max()

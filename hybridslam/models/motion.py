@@ -44,10 +44,13 @@ def unicycle_step(poses, v, omega, dt):
 
 
 @kernel
-def _block_path(poses, odometry, dt, noise, out):
-    # per particle, the running sums of numpy's cumsum along the block (same additions)
+def _block_path(poses, odometry, dt, noise, noise_std, step_scale, out):
+    # per particle, the running sums of numpy's cumsum along the block (same additions); the
+    # error of step k is noise[k] * noise_std (* step_scale[k] where given), the products the
+    # numpy code formed in that order
     b, m = out.shape[0], out.shape[1]
     noisy = noise.shape[0] > 0
+    scaled = step_scale.shape[0] > 0
     for i in range(m):
         sum_theta = 0.0
         sum_x = 0.0
@@ -55,8 +58,13 @@ def _block_path(poses, odometry, dt, noise, out):
         for k in range(b):
             v, omega = odometry[k, 0], odometry[k, 1]
             if noisy:
-                v = v + noise[k, i, 0]
-                omega = omega + noise[k, i, 1]
+                e_v = noise[k, i, 0] * noise_std[0]
+                e_omega = noise[k, i, 1] * noise_std[1]
+                if scaled:
+                    e_v = e_v * step_scale[k]
+                    e_omega = e_omega * step_scale[k]
+                v = v + e_v
+                omega = omega + e_omega
             dtheta = omega * dt[k]
             sum_theta = dtheta if k == 0 else sum_theta + dtheta
             theta_after = poses[i, 2] + sum_theta
@@ -94,12 +102,18 @@ def propagate_block(poses, odometry, dt, noise=None):
     if noise is None:
         noise = _NO_NOISE
     noise = np.ascontiguousarray(noise, dtype=np.float64)
+    return _path(poses, odometry, dt, noise, _UNIT, _NO_SCALE)
+
+
+def _path(poses, odometry, dt, noise, noise_std, step_scale):
     out = np.empty((odometry.shape[0], poses.shape[0], 3))
-    _block_path(poses, odometry, dt, noise, out)
+    _block_path(poses, odometry, dt, noise, noise_std, step_scale, out)
     return out
 
 
 _NO_NOISE = np.empty((0, 0, 2))
+_UNIT = np.ones(2)  # x 1.0 is exact: precomputed errors pass through unchanged
+_NO_SCALE = np.empty(0)
 
 
 def propagate(poses, odometry, dt, odometry_cov, rng, chol=None, cov_scale=None):
@@ -114,10 +128,18 @@ def propagate(poses, odometry, dt, odometry_cov, rng, chol=None, cov_scale=None)
     b = odometry.shape[0]
     if chol is None:
         chol = np.linalg.cholesky(odometry_cov)
-    noise = rng.standard_normal((b, m, 2)) @ chol.T
-    if cov_scale is not None:
-        noise = noise * np.sqrt(np.asarray(cov_scale, dtype=float))[:, None, None]
-    return propagate_block(poses, odometry, dt, noise)
+    normals = rng.standard_normal((b, m, 2))
+    step_scale = _NO_SCALE if cov_scale is None else np.sqrt(
+        np.ascontiguousarray(cov_scale, dtype=np.float64))
+    if chol[1, 0] == 0.0:
+        # independent errors on v and omega: normals @ chol.T is normals * diag(chol) exactly
+        # (the other term is a product with zero), formed inside the kernel
+        noise_std = np.ascontiguousarray(np.diagonal(chol), dtype=np.float64)
+    else:
+        normals, noise_std = normals @ chol.T, _UNIT
+    return _path(np.ascontiguousarray(poses, dtype=np.float64),
+                 np.ascontiguousarray(odometry, dtype=np.float64),
+                 np.ascontiguousarray(dt, dtype=np.float64), normals, noise_std, step_scale)
 
 
 def motion_jacobians(poses, v, omega, dt):
