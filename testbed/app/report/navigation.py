@@ -1,8 +1,14 @@
-"""Does accuracy or consistency predict how well an estimator navigates? (docs/navigation.md)
+"""The navigation study's own tables (docs/navigation.md), beside ``hybridslam-report``'s paired
+ones: totals per estimator, and whether accuracy or consistency predicts navigation.
 
-    python -m testbed.app.report.predictors SWEEP_DIR [SWEEP_DIR ...]
+    python -m testbed.app.report.navigation SWEEP_DIR [SWEEP_DIR ...]
 
-For every navigation outcome (goal share, collisions, time in contact, minimum clearance, path
+**Totals** (:func:`totals_table`): per estimator, the runs, the goals reached (truly within the
+success radius when claimed) and claimed out of all goals, the runs with a contact and the time
+in contact, the replans, what planning adds to a run (``planning / (run - planning)``, mean and
+worst run) and the median true distance to a goal when it was claimed.
+
+**Predictors** (:func:`predictor_table`): for every navigation outcome (goal share, collisions, time in contact, minimum clearance, path
 length ratio) and every candidate predictor (pose RMSE, landmark RMSE, median NEES), the
 Spearman rank correlation over the runs, and the same *within* each condition (one forest and
 noise seed, every estimator driving it): the mean over conditions of Kendall's tau between the
@@ -84,6 +90,44 @@ def predictor_table(folders) -> list[dict]:
     return rows
 
 
+def totals_table(folders) -> list[dict]:
+    """One row per estimator (variant) of the runs below ``folders`` (module docstring)."""
+    by_variant = defaultdict(list)
+    for r in load_runs(folders):
+        by_variant[r.metrics["variant"]].append(r.metrics)
+    rows = []
+    for variant, ms in sorted(by_variant.items()):
+        adds = [m["planning_wall_s"] / (m["total_wall_s"] - m["planning_wall_s"]) for m in ms
+                if m.get("planning_wall_s") is not None and m.get("total_wall_s")]
+        errors = [e for m in ms for e in (m.get("goal_errors_m") or []) if e is not None]
+        rows.append({
+            "variant": variant, "runs": len(ms),
+            "goals_total": sum(int(m.get("goals_total") or 0) for m in ms),
+            "goals_reached": sum(int(m.get("goals_reached") or 0) for m in ms),
+            "goals_declared": sum(int(m.get("goals_declared") or 0) for m in ms),
+            "runs_with_contact": sum(1 for m in ms if (m.get("collision_events") or 0) > 0),
+            "contact_time_s": sum(float(m.get("contact_time_s") or 0.0) for m in ms),
+            "replans": sum(int(m.get("replans") or 0) for m in ms),
+            "planning_adds_mean": float(np.mean(adds)) if adds else math.nan,
+            "planning_adds_max": float(np.max(adds)) if adds else math.nan,
+            "claim_error_median_m": float(np.median(errors)) if errors else math.nan,
+        })
+    return rows
+
+
+def totals_markdown(rows) -> str:
+    lines = ["| estimator | runs | goals reached / claimed / all | runs with contact | contact "
+             "time [s] | replans | planning adds (mean, worst run) | true distance at a claim "
+             "(median) [m] |", "|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        lines.append(f"| {r['variant']} | {r['runs']} | {r['goals_reached']} / "
+                     f"{r['goals_declared']} / {r['goals_total']} | {r['runs_with_contact']} | "
+                     f"{r['contact_time_s']:.1f} | {r['replans']} | "
+                     f"{100 * r['planning_adds_mean']:.1f} %, {100 * r['planning_adds_max']:.1f} % "
+                     f"| {r['claim_error_median_m']:.2f} |")
+    return "\n".join(lines) + "\n"
+
+
 def markdown(rows) -> str:
     lines = ["| outcome | predictor | runs | Spearman rho (p) | conditions | mean Kendall tau "
              "within a condition | tau > 0 / < 0 | sign test p |",
@@ -97,14 +141,16 @@ def markdown(rows) -> str:
 
 
 def main(argv=None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m testbed.app.report.predictors",
+    parser = argparse.ArgumentParser(prog="python -m testbed.app.report.navigation",
                                      description=__doc__.split("\n")[0])
     parser.add_argument("folders", type=Path, nargs="+", metavar="SWEEP_DIR")
     args = parser.parse_args(argv)
     try:
-        sys.stdout.write(markdown(predictor_table(args.folders)))
+        sys.stdout.write("## Totals\n\n" + totals_markdown(totals_table(args.folders))
+                         + "\n## Predictors of navigation\n\n"
+                         + markdown(predictor_table(args.folders)))
     except HybridSlamError as err:
-        print(f"predictors: error: {err}", file=sys.stderr)
+        print(f"navigation report: error: {err}", file=sys.stderr)
         return 2
     return 0
 
