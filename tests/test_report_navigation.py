@@ -45,7 +45,9 @@ def test_collisions_rise_with_error_within_every_forest_but_not_with_nees(tmp_pa
 
 def test_the_command_prints_a_table_and_names_an_empty_folder(tmp_path, capsys):
     _write(tmp_path / "run" / "a0", "a", 0, 0.1, 2.0, 0)
-    assert main([str(tmp_path / "run")]) == 0
+    _write(tmp_path / "run" / "b0", "b", 0, 0.2, 5.0, 1)
+    assert main([str(tmp_path / "run"), "--figure", str(tmp_path / "nav.png")]) == 0
+    assert (tmp_path / "nav.png").stat().st_size > 10_000
     out = capsys.readouterr().out
     assert "| collision_events | rmse_pose_m |" in out and "## Totals" in out
     assert "| a | 1 | 3 / 3 / 3 | 0 |" in out

@@ -128,6 +128,51 @@ def totals_markdown(rows) -> str:
     return "\n".join(lines) + "\n"
 
 
+#: the figure's panels: (metric, axis label)
+PANELS = (("goal_share", "goal share (true, at the claim)"),
+          ("min_clearance_m", "minimum true clearance [m]"),
+          ("path_length_ratio", "path length / true-map plan"),
+          ("rmse_pose_m", "pose RMSE [m]"))
+
+
+def figure(folders, path: Path) -> Path:
+    """Per estimator, each panel's metric (mean with its 95 % Student-t margin over the runs) and
+    the share of runs with a contact as the bar's label: ``path`` (PNG)."""
+    from hybridslam.stats import mean_margin
+
+    from .figures import _plt
+
+    by_variant = defaultdict(list)
+    for r in load_runs(folders):
+        by_variant[r.metrics["variant"]].append(r.metrics)
+    names = sorted(by_variant)
+    plt = _plt()
+    fig, axes = plt.subplots(1, len(PANELS), figsize=(3.2 * len(PANELS), 0.45 * len(names) + 1.6),
+                             sharey=True)
+    y = np.arange(len(names))
+    for ax, (metric, label) in zip(axes, PANELS, strict=True):
+        stats_ = [mean_margin([_value(m, metric) for m in by_variant[v]
+                               if math.isfinite(_value(m, metric))]) for v in names]
+        ax.barh(y, [s_[0] for s_ in stats_], xerr=[s_[1] for s_ in stats_], color="#8fb3d9",
+                capsize=3)
+        ax.set_xlabel(label)
+        ax.grid(axis="x", alpha=0.3)
+    for i, v in enumerate(names):
+        hit = sum(1 for m in by_variant[v] if (m.get("collision_events") or 0) > 0)
+        axes[0].annotate(f"contact in {hit}/{len(by_variant[v])}", (0.02, i), va="center",
+                         fontsize=7, xycoords=("axes fraction", "data"))
+    axes[0].set_yticks(y, names)
+    axes[0].invert_yaxis()
+    n = min(len(ms) for ms in by_variant.values())
+    fig.suptitle(f"navigation on forest draws ({n}+ runs per estimator, mean ± 95 % t margin)",
+                 fontsize=9)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
 def markdown(rows) -> str:
     lines = ["| outcome | predictor | runs | Spearman rho (p) | conditions | mean Kendall tau "
              "within a condition | tau > 0 / < 0 | sign test p |",
@@ -144,11 +189,16 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="python -m testbed.app.report.navigation",
                                      description=__doc__.split("\n")[0])
     parser.add_argument("folders", type=Path, nargs="+", metavar="SWEEP_DIR")
+    parser.add_argument("--figure", type=Path, metavar="PNG",
+                        help="also draw the outcomes per estimator (goal share, clearance, path "
+                             "length ratio, pose RMSE) into PNG")
     args = parser.parse_args(argv)
     try:
         sys.stdout.write("## Totals\n\n" + totals_markdown(totals_table(args.folders))
                          + "\n## Predictors of navigation\n\n"
                          + markdown(predictor_table(args.folders)))
+        if args.figure is not None:
+            figure(args.folders, args.figure)
     except HybridSlamError as err:
         print(f"navigation report: error: {err}", file=sys.stderr)
         return 2
