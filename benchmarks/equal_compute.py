@@ -78,6 +78,11 @@ def main(argv=None) -> int:
     args = p.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
         data = [(s, *episode_and_noise(s, Path(tmp))) for s in args.seeds]
+    # one untimed run of every variant first: numba compiles its kernels on first use (a few
+    # seconds, docs/libraries.md), which would otherwise count as that variant's filter time
+    s0, e0, n0 = data[0]
+    for v in (*HYBRIDS, "fastslam1", "fastslam2"):
+        cpu_us_per_step(v, 50, e0, n0, s0)
     times = {v: float(np.median([cpu_us_per_step(v, None, e, n, s) for s, e, n in data]))
              for v in HYBRIDS}
     fits = {v: [float(np.median([cpu_us_per_step(v, m, e, n, s) for s, e, n in data]))

@@ -153,12 +153,14 @@ def _study(rows):
 
 
 def fig_study(path, g, rows):
-    metrics = [m for m in ("rmse_pose_m", "rmse_landmarks_m") if _rows(rows, m)]
+    # truth error, distance to the posterior reference and consistency, where the report has them
+    metrics = [m for m in ("rmse_pose_m", "rmse_landmarks_m", "rmse_pose_ref_m",
+                           "nees_pose_median") if _rows(rows, m)]
     study, key = _study(_rows(rows, metrics[0])) if metrics else (None, None)
     if study is None:
         return False
     plt = _plt()
-    fig, axes = plt.subplots(1, len(metrics), figsize=(5 * len(metrics), 3.6), squeeze=False)
+    fig, axes = plt.subplots(1, len(metrics), figsize=(4.2 * len(metrics), 3.6), squeeze=False)
     for ax, metric in zip(axes[0], metrics, strict=True):
         study, _ = _study(_rows(rows, metric))
         for variant, pts in sorted(study.items()):
@@ -170,6 +172,8 @@ def fig_study(path, g, rows):
         ax.set_ylabel(f"{metric} (mean ± 95 % t margin)")
         if key == "particles":
             ax.set_xscale("log")
+        if metric.startswith("nees"):
+            ax.set_yscale("log")
         ax.legend(fontsize=8)
     axes[0][0].set_title(f"{g.name}: {key} study", loc="left", fontsize=9)
     fig.tight_layout()
