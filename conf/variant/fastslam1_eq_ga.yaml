@@ -1,10 +1,11 @@
-# FastSLAM 1.0 at the compute of GA-FastSLAM (ga_fastslam, M = 100, 153 us of
-# filter CPU time per control step): M = 614, measured on physics webmap episodes (one loop,
-# tuning seeds 0 and 1) by `python benchmarks/equal_compute.py` (CPU time; docs/benchmarks.md).
+# FastSLAM 1.0 at the compute of GA-FastSLAM (ga_fastslam, M = 100, 171 us of
+# filter CPU time per control step): M = 890, measured on physics webmap episodes (one loop,
+# tuning seeds 0 and 1) by `python benchmarks/equal_compute.py --counts 50 100 200 400 800
+# 1600 3200` (CPU time, numba kernels warmed up first; docs/benchmarks.md).
 # resample_threshold: the FastSLAM default until +experiment=tuning has chosen it (docs/results.md).
 defaults:
   - particle_filter_schema
   - _self_
 
 name: fastslam1_eq_ga
-particles: 614
+particles: 890

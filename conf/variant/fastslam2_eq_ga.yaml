@@ -1,6 +1,7 @@
-# FastSLAM 2.0 at the compute of GA-FastSLAM (ga_fastslam, M = 100, 153 us of
-# filter CPU time per control step): M = 98, measured on physics webmap episodes (one loop,
-# tuning seeds 0 and 1) by `python benchmarks/equal_compute.py` (CPU time; docs/benchmarks.md).
+# FastSLAM 2.0 at the compute of GA-FastSLAM (ga_fastslam, M = 100, 171 us of
+# filter CPU time per control step): M = 370, measured on physics webmap episodes (one loop,
+# tuning seeds 0 and 1) by `python benchmarks/equal_compute.py --counts 50 100 200 400 800
+# 1600 3200` (CPU time, numba kernels warmed up first; docs/benchmarks.md).
 # resample_threshold: the FastSLAM default until +experiment=tuning has chosen it (docs/results.md).
 defaults:
   - particle_filter_schema
@@ -8,4 +9,4 @@ defaults:
 
 name: fastslam2_eq_ga
 proposal: fastslam2
-particles: 98
+particles: 370

@@ -1,6 +1,7 @@
-# FastSLAM 2.0 at the compute of GA-PSO-FastSLAM (faithful) (ga_pso_fastslam, M = 100, 242 us of
-# filter CPU time per control step): M = 239, measured on physics webmap episodes (one loop,
-# tuning seeds 0 and 1) by `python benchmarks/equal_compute.py` (CPU time; docs/benchmarks.md).
+# FastSLAM 2.0 at the compute of GA-PSO-FastSLAM (faithful) (ga_pso_fastslam, M = 100, 228 us of
+# filter CPU time per control step): M = 535, measured on physics webmap episodes (one loop,
+# tuning seeds 0 and 1) by `python benchmarks/equal_compute.py --counts 50 100 200 400 800
+# 1600 3200` (CPU time, numba kernels warmed up first; docs/benchmarks.md).
 # resample_threshold: the FastSLAM default until +experiment=tuning has chosen it (docs/results.md).
 defaults:
   - particle_filter_schema
@@ -8,4 +9,4 @@ defaults:
 
 name: fastslam2_eq_gapso
 proposal: fastslam2
-particles: 239
+particles: 535
