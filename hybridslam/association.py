@@ -46,7 +46,8 @@ from scipy.stats import chi2
 
 from .checks import check_bool, check_int, check_keys, check_number, set_fields
 from .errors import ConfigError
-from .gaussian import LOG_2PI, det2, mahalanobis2_2d, sandwich
+from .gating import gate_and_assign, greedy, pair_terms
+from .gaussian import det2, sandwich
 from .models.observation import innovation, observation_jacobians, predict_observation
 
 __all__ = [
@@ -60,6 +61,7 @@ __all__ = [
     "in_view",
     "new_landmark_log_likelihood",
     "range_candidates",
+    "slot_terms",
 ]
 
 
@@ -133,20 +135,28 @@ def compatibility(poses, z, means, covs, known, observation_cov, pose_covs=None)
     -------
     d2 : (M, J, N), ``inf`` where the slot is not known; loglik : (M, J, N), ``-inf`` there.
     """
+    d2 = np.empty((poses.shape[0], len(z), means.shape[1]))
+    ll = np.empty_like(d2)
+    pair_terms(*slot_terms(poses, z, means, covs, known, observation_cov, pose_covs), d2, ll)
+    return d2, ll
+
+
+def slot_terms(poses, z, means, covs, known, observation_cov, pose_covs=None):
+    """The per-(particle, landmark) part of :func:`compatibility`, in numpy: ``z`` (J, 2),
+    the predicted observations (M, N, 2), ``S_z`` (M, N, 2, 2), ``log det S_z`` (M, N) and
+    ``known`` (M, N) bool, contiguous, as the kernels of ``hybridslam.gating`` take them."""
     x = poses[:, None, :]  # (M, 1, 3)
-    # unknown slots hold arbitrary means (possibly at the pose itself): masked below
+    # unknown slots hold arbitrary means (possibly at the pose itself): masked in the kernel
     with np.errstate(divide="ignore", invalid="ignore"):
         z_pred = predict_observation(x, means)  # (M, N, 2)
         Hx, Hm = observation_jacobians(x, means)
         S_z = sandwich(Hm, covs) + observation_cov
         if pose_covs is not None:
             S_z = S_z + sandwich(Hx, pose_covs[:, None])
-        nu = innovation(z[None, :, None, :], z_pred[:, None])  # (M, J, N, 2)
-        d2 = mahalanobis2_2d(nu, S_z[:, None])
-        # = log_gaussian_2d(nu, S_z): its expression, from the same d2 and one log per slot
-        ll = -0.5 * (d2 + np.log(det2(S_z))[:, None]) - LOG_2PI
-    ok = known[:, None, :] & np.isfinite(d2)
-    return np.where(ok, d2, np.inf), np.where(ok, ll, -np.inf)
+        logdet = np.log(det2(S_z))
+    c = np.ascontiguousarray
+    return (c(z, dtype=float), c(z_pred), c(S_z), c(logdet),
+            c(np.broadcast_to(known, logdet.shape), dtype=bool))
 
 
 def range_candidates(poses, z, means, covs, known, observation_cov, d2_max, pose_covs=None,
@@ -225,18 +235,7 @@ def greedy_assign(loglik, gated) -> np.ndarray:
     out = np.full((m, j), -1, dtype=np.int64)
     if j == 0 or n == 0:
         return out
-    score = np.where(gated, loglik, -np.inf)
-    rows = np.arange(m)
-    for _ in range(min(j, n)):
-        k = np.argmax(score.reshape(m, j * n), axis=1)
-        jj, nn = np.divmod(k, n)
-        ok = np.isfinite(score[rows, jj, nn])
-        if not ok.any():
-            break
-        r, jj, nn = rows[ok], jj[ok], nn[ok]
-        out[r, jj] = nn
-        score[r, jj, :] = -np.inf
-        score[r, :, nn] = -np.inf
+    greedy(np.ascontiguousarray(np.where(gated, loglik, -np.inf)), out)
     return out
 
 
@@ -332,11 +331,13 @@ class UnknownAssociation:
                                        max(o.gate_d2, o.new_landmark_d2), pose_covs,
                                        max_trace=p.max_trace())
         mu_c, S_c, _ = p.gather(cand)
-        d2, ll = compatibility(p.poses, z, mu_c, S_c, valid, observation_cov, pose_covs)
-        local = greedy_assign(ll, d2 <= o.gate_d2)
+        # compiled per particle: no (M, J, K) arrays (hybridslam.gating)
+        local = np.full((m, len(z)), -1, dtype=np.int64)
+        least = np.empty((m, len(z)))
+        gate_and_assign(*slot_terms(p.poses, z, mu_c, S_c, valid, observation_cov, pose_covs),
+                        o.gate_d2, local, least)
         assigned = np.where(local >= 0, np.take_along_axis(cand, np.maximum(local, 0), axis=1)
                             if cand.shape[1] else -1, -1)
-        least = d2.min(axis=2) if d2.shape[2] else np.full(assigned.shape, np.inf)
         new = (assigned < 0) & (least > o.new_landmark_d2)
         ignored = (assigned < 0) & ~new
 
