@@ -46,9 +46,10 @@ from scipy.stats import chi2
 
 from .checks import check_bool, check_int, check_keys, check_number, set_fields
 from .errors import ConfigError
-from .gating import gate_and_assign, greedy, pair_terms
+from .gating import annulus, gate_and_assign, greedy, lowest_free, pair_terms
 from .gaussian import det2, sandwich
-from .models.observation import innovation, observation_jacobians, predict_observation
+from .models.observation import observation_jacobians, predict_observation
+from .pages import PAGE
 
 __all__ = [
     "AssociationOptions",
@@ -188,16 +189,20 @@ def range_candidates(poses, z, means, covs, known, observation_cov, d2_max, pose
     slots : (M, K) int64 candidate slots of each particle in increasing order (padded with 0);
     valid : (M, K) bool, False on the padding. ``K`` is the largest count over particles.
     """
-    m = poses.shape[0]
-    if len(z) == 0 or means.shape[1] == 0:
+    m, n = poses.shape[0], means.shape[1]
+    if len(z) == 0 or n == 0:
         return np.zeros((m, 0), dtype=np.int64), np.zeros((m, 0), dtype=bool)
-    dx = means[..., 0] - poses[:, None, 0]
-    dy = means[..., 1] - poses[:, None, 1]
-    q = dx * dx + dy * dy
     # g per particle (its largest landmark spread): looser than per landmark, fewer passes
     if max_trace is None:
         max_trace = np.max(np.where(known, covs[..., 0, 0] + covs[..., 1, 1], 0.0), axis=1,
                            initial=0.0)
+    lo, hi = _annulus_bounds(z, observation_cov, d2_max, pose_covs, max_trace)
+    # the dense maps as one page per particle
+    return _annulus(np.arange(m)[:, None], means, known, n, n, poses, lo, hi)
+
+
+def _annulus_bounds(z, observation_cov, d2_max, pose_covs, max_trace):
+    """(lo, hi) (M,): the squared-range bounds of :func:`range_candidates`."""
     spread = max_trace + observation_cov[0, 0]
     if pose_covs is not None:
         spread = spread + pose_covs[:, 0, 0] + pose_covs[:, 1, 1]
@@ -205,17 +210,22 @@ def range_candidates(poses, z, means, covs, known, observation_cov, d2_max, pose
     g = np.sqrt(d2_max * np.abs(spread)) * (1.0 + 1e-6) + 1e-9
     hi = (np.max(z[:, 0]) + g) ** 2 * (1.0 + 1e-9)
     lo = np.maximum(np.min(z[:, 0]) - g, 0.0) ** 2 * (1.0 - 1e-9)
-    with np.errstate(invalid="ignore"):
-        near = known & (q <= hi[:, None]) & (q >= lo[:, None])
-    count = near.sum(axis=1)
+    return lo, hi
+
+
+def _annulus(page_table, means, known, page, capacity, poses, lo, hi):
+    """:func:`hybridslam.gating.annulus`, counted then filled: (slots, valid) (M, K)."""
+    m = poses.shape[0]
+    c = np.ascontiguousarray
+    args = (c(page_table, dtype=np.int64), c(means, dtype=float), c(known, dtype=bool), page,
+            capacity, c(poses, dtype=float), c(lo, dtype=float), c(hi, dtype=float))
+    count = np.zeros(m, dtype=np.int64)
+    annulus(*args, np.zeros((m, 0), dtype=np.int64), np.zeros((m, 0), dtype=bool), count)
     k = int(count.max(initial=0))
-    rr, nn = np.nonzero(near)  # row-major: each particle's slots in increasing order
-    start = np.cumsum(count) - count
-    col = np.arange(rr.size) - start[rr]
     slots = np.zeros((m, k), dtype=np.int64)
     valid = np.zeros((m, k), dtype=bool)
-    slots[rr, col] = nn
-    valid[rr, col] = True
+    if k:
+        annulus(*args, slots, valid, count)
     return slots, valid
 
 
@@ -327,9 +337,13 @@ class UnknownAssociation:
         # pre-gate: only landmarks in reach enter the (M, J, K) compatibility arrays; slots
         # are in increasing order, so the greedy's ties resolve as over all N slots
         known = p.known.copy()  # kept current through the pruning below
-        cand, valid = range_candidates(p.poses, z, p.means, None, known, observation_cov,
-                                       max(o.gate_d2, o.new_landmark_d2), pose_covs,
-                                       max_trace=p.max_trace())
+        if len(z) and p.capacity:  # range_candidates on the pages, not the dense maps
+            lo, hi = _annulus_bounds(z, observation_cov, max(o.gate_d2, o.new_landmark_d2),
+                                     pose_covs, p.max_trace())
+            cand, valid = _annulus(p.page_table, p.pool.means, p.pool.known, PAGE, p.capacity,
+                                   p.poses, lo, hi)
+        else:
+            cand, valid = np.zeros((m, 0), dtype=np.int64), np.zeros((m, 0), dtype=bool)
         mu_c, S_c, _ = p.gather(cand)
         # compiled per particle: no (M, J, K) arrays (hybridslam.gating)
         local = np.full((m, len(z)), -1, dtype=np.int64)
@@ -361,8 +375,11 @@ class UnknownAssociation:
                 self.counts["pruned"] += int(d.sum())
 
         p.ensure_capacity(int(np.max(known.sum(axis=1) + new.sum(axis=1), initial=0)))
-        known = np.pad(known, ((0, 0), (0, p.capacity - known.shape[1])))  # grown slots: free
-        free = allocate_slots(known, new) if new.any() else 0
+        free = 0
+        if new.any():  # allocate_slots on the pages (pruned slots are free there already)
+            free = np.zeros(new.shape, dtype=np.int64)
+            if not lowest_free(p.page_table, p.pool.known, PAGE, p.capacity, new, free):
+                raise ConfigError("allocate_slots: not enough free slots")
         slots = np.where(assigned >= 0, assigned, free)
         used = ~ignored
         r, c = np.nonzero(used)

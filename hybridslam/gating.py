@@ -125,3 +125,52 @@ def gate_and_assign(z, zp, S, logdet, valid, gate_d2, local, least):
                     ll[j, k] = -np.inf
             least[m, j] = lo
         _greedy_row(ll, local[m], cj, ck, cs)
+
+
+@kernel
+def annulus(page_table, means, known, page, capacity, poses, lo, hi, slots, valid, count):
+    """The pre-gate's candidates from paged maps: slot ``n`` of particle ``m`` lives at
+    ``means[page_table[m, n // page], n % page]``. Pass 1 (``slots`` of width 0) counts the
+    known slots with ``lo[m] <= q <= hi[m]``, ``q`` the squared distance to the pose, into
+    ``count`` (M,); pass 2 writes them in increasing order into ``slots``, ``valid`` (M, K)."""
+    fill = slots.shape[1] > 0
+    for m in range(poses.shape[0]):
+        px = poses[m, 0]
+        py = poses[m, 1]
+        qlo = lo[m]
+        qhi = hi[m]
+        c = 0
+        for gi in range(page_table.shape[1]):  # page by page: no division per slot
+            g = page_table[m, gi]
+            base = gi * page
+            for i in range(min(page, capacity - base)):
+                if not known[g, i]:
+                    continue
+                dx = means[g, i, 0] - px
+                dy = means[g, i, 1] - py
+                q = dx * dx + dy * dy
+                if q <= qhi and q >= qlo:
+                    if fill:
+                        slots[m, c] = base + i
+                        valid[m, c] = True
+                    c += 1
+        count[m] = c
+
+
+@kernel
+def lowest_free(page_table, known, page, capacity, new, out):
+    """For each particle, its new observations (``new`` (M, J) bool) take its free slots
+    (``known`` False, paged as in :func:`annulus`) in increasing order into ``out`` (M, J),
+    preset to 0; returns False if some particle has too few free slots."""
+    for m in range(new.shape[0]):
+        n = 0
+        for j in range(new.shape[1]):
+            if not new[m, j]:
+                continue
+            while n < capacity and known[page_table[m, n // page], n % page]:
+                n += 1
+            if n >= capacity:
+                return False
+            out[m, j] = n
+            n += 1
+    return True
