@@ -118,7 +118,9 @@ class PoseTrack(Collector):
         mean, cov = pose_estimate(block.path, block.weights, block.pose_covs)
         self._means.append(mean)
         self._covs.append(cov)
-        self._best.append(block.path[:, int(np.argmax(block.weights))])
+        # a copy: a view would keep the block's whole (B, M, 3) path alive for the run (at
+        # M = 10 000 on the webmap, 2.1 GB of paths)
+        self._best.append(block.path[:, int(np.argmax(block.weights))].copy())
 
     def on_scan(self, scan):
         poses = scan.particles.poses
