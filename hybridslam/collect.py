@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import ConfigError
-from .estimates import Scratch, pose_estimate
+from .estimates import pose_estimate
 
 
 @dataclass(frozen=True)
@@ -113,10 +113,9 @@ class PoseTrack(Collector):
 
     def __init__(self):
         self._means, self._covs, self._best = [], [], []
-        self._scratch = Scratch()
 
     def on_block(self, block):
-        mean, cov = pose_estimate(block.path, block.weights, block.pose_covs, self._scratch)
+        mean, cov = pose_estimate(block.path, block.weights, block.pose_covs)
         self._means.append(mean)
         self._covs.append(cov)
         # a copy: a view would keep the block's whole (B, M, 3) path alive for the run (at
@@ -125,7 +124,7 @@ class PoseTrack(Collector):
 
     def on_scan(self, scan):
         poses = scan.particles.poses
-        mean, cov = pose_estimate(poses, scan.weights, scan.pose_covs, self._scratch)
+        mean, cov = pose_estimate(poses, scan.weights, scan.pose_covs)
         self._means[-1][-1] = mean
         self._covs[-1][-1] = cov
         self._best[-1][-1] = poses[int(np.argmax(scan.weights))]

@@ -45,23 +45,7 @@ def _deviations(poses, w, mean, s, c, dev, dev_w):
                 dev_w[b, i, u] = dev[b, i, u] * w[i]
 
 
-class Scratch:
-    """A work buffer kept between calls of :func:`pose_estimate` by one caller (a collector):
-    a run's estimates then reuse the same memory instead of fresh pages every block (at
-    M = 10 000 the temporaries of a block are megabytes, each first touch a page fault).
-    Not for sharing between threads."""
-
-    def __init__(self):
-        self._buf = np.empty(0)
-
-    def take(self, n: int) -> np.ndarray:
-        """A float64 work array of ``n`` elements (contents undefined)."""
-        if self._buf.size < n:
-            self._buf = np.empty(max(n, 2 * self._buf.size))
-        return self._buf[:n]
-
-
-def pose_estimate(poses, weights, pose_covs=None, scratch=None):
+def pose_estimate(poses, weights, pose_covs=None):
     """Weighted mean and covariance of pose hypotheses.
 
     Two compiled passes (mean position and trigonometry; deviations) around numpy's matrix
@@ -72,7 +56,6 @@ def pose_estimate(poses, weights, pose_covs=None, scratch=None):
     poses : (..., M, 3) [m, m, rad]
     weights : (M,) normalised
     pose_covs : (..., M, 3, 3) or None
-    scratch : :class:`Scratch` or None, memory for the temporaries (same results)
 
     Returns
     -------
@@ -84,18 +67,13 @@ def pose_estimate(poses, weights, pose_covs=None, scratch=None):
     flat = poses.reshape((-1, m, 3))
     n = flat.shape[0]
     mean = np.empty((n, 3))
-    if scratch is None:
-        trig = np.empty((2, n, m))  # sines, cosines: one allocation
-        dev = np.empty((2, n, m, 3))  # deviations, weighted deviations
-    else:
-        work = scratch.take(8 * n * m)
-        trig = work[: 2 * n * m].reshape((2, n, m))
-        dev = work[2 * n * m :].reshape((2, n, m, 3))
+    trig = np.empty((2, n, m))  # sines, cosines: one allocation
     _position_and_trig(flat, weights, mean, trig[0], trig[1])
     # the weighted sums of the heading's sine and cosine, in their former shapes lead + (m,)
     # (a dot product for one set, a matrix-vector product for many: the same BLAS calls)
     s = trig[0].reshape(lead + (m,)) @ weights
     c = trig[1].reshape(lead + (m,)) @ weights
+    dev = np.empty((2, n, m, 3))  # deviations, weighted deviations
     _deviations(flat, weights, mean, np.reshape(s, -1), np.reshape(c, -1), dev[0], dev[1])
     cov = np.swapaxes(dev[1].reshape(poses.shape), -1, -2) @ dev[0].reshape(poses.shape)
     mean = mean.reshape(lead + (3,))

@@ -29,7 +29,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..estimates import Scratch
 from ..models.motion import block_pose_cov, grow_pose_covs, propagate, propagate_block
 from .refined import refine_and_sample
 
@@ -40,13 +39,11 @@ class MotionProposal:
     def __init__(self, odometry_cov, track_prior: bool = False):
         self.odometry_cov = np.asarray(odometry_cov, dtype=float)
         self._chol = np.linalg.cholesky(self.odometry_cov)
-        self._normals = Scratch()  # the motion noise's memory, reused block after block
         self.tracks_prior = bool(track_prior)
 
     def predict(self, p, prior_mean, odometry, dt, rng, cov_scale=None):
         """Sample ``B`` steps (B, 2), (B,) for every particle; (B, M, 3) path."""
-        path = propagate(p.poses, odometry, dt, self.odometry_cov, rng, self._chol, cov_scale,
-                         self._normals)
+        path = propagate(p.poses, odometry, dt, self.odometry_cov, rng, self._chol, cov_scale)
         if self.tracks_prior:
             prior_path = propagate_block(prior_mean, odometry, dt)
             p.pose_covs = block_pose_cov(

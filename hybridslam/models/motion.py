@@ -116,24 +116,19 @@ _UNIT = np.ones(2)  # x 1.0 is exact: precomputed errors pass through unchanged
 _NO_SCALE = np.empty(0)
 
 
-def propagate(poses, odometry, dt, odometry_cov, rng, chol=None, cov_scale=None, scratch=None):
+def propagate(poses, odometry, dt, odometry_cov, rng, chol=None, cov_scale=None):
     """Sample the motion model over a block: ``(B, M, 3)`` poses after each step.
 
     Noise is drawn as one ``(B, M, 2)`` array, which consumes the generator exactly as ``B``
     single-step draws of ``(M, 2)`` do, so block and step-by-step runs agree bit for bit.
     ``chol`` is the Cholesky factor of ``odometry_cov`` where the caller keeps it;
     ``cov_scale`` (B,) or None multiplies step k's covariance (its noise by the square root).
-    ``scratch`` (:class:`~hybridslam.estimates.Scratch` or None): memory the normals are drawn
-    into (``out=``: the same numbers), reused between blocks instead of fresh pages.
     """
     m = poses.shape[0]
     b = odometry.shape[0]
     if chol is None:
         chol = np.linalg.cholesky(odometry_cov)
-    if scratch is None:
-        normals = rng.standard_normal((b, m, 2))
-    else:
-        normals = rng.standard_normal(out=scratch.take(b * m * 2).reshape((b, m, 2)))
+    normals = rng.standard_normal((b, m, 2))
     step_scale = _NO_SCALE if cov_scale is None else np.sqrt(
         np.ascontiguousarray(cov_scale, dtype=np.float64))
     if chol[1, 0] == 0.0:
