@@ -2,7 +2,7 @@
 # filter CPU time per control step): M = 535, measured on physics webmap episodes (one loop,
 # tuning seeds 0 and 1) by `python benchmarks/equal_compute.py --counts 50 100 200 400 800
 # 1600 3200` (CPU time, numba kernels warmed up first; docs/benchmarks.md).
-# resample_threshold: the FastSLAM default until +experiment=tuning has chosen it (docs/results.md).
+# resample_threshold: chosen on tuning seeds 0-29 (+experiment=tuning with variant=fastslam2, docs/results.md).
 defaults:
   - particle_filter_schema
   - _self_
@@ -10,3 +10,4 @@ defaults:
 name: fastslam2_eq_gapso
 proposal: fastslam2
 particles: 535
+resample_threshold: 0.5
