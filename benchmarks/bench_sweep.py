@@ -3,6 +3,7 @@
     python benchmarks/bench_sweep.py                      # 6 variants x 2 seeds, webmap, 1 loop
     python benchmarks/bench_sweep.py --seeds 100-103 --jobs 2
     python benchmarks/bench_sweep.py --preset comparison  # the whole preset: cold, then warm
+    python benchmarks/bench_sweep.py --preset comparison --keep runs/comparison  # keep the sweeps
 
 Runs the same sweep three times through ``hybridslam-run -m ... hydra/launcher=joblib``:
 re-simulating every run (``cache=false``), from a cold cache (an empty ``cache_dir``: each
@@ -59,11 +60,16 @@ def main(argv=None) -> int:
     p.add_argument("--jobs", type=int, default=2, help="joblib workers")
     p.add_argument("--reference", action="store_true")
     p.add_argument("--preset", help="time +experiment=NAME instead (cold and warm cache)")
+    p.add_argument("--keep", type=Path, help="write the sweeps and the cache under this folder "
+                   "(kept, for the report) instead of a temporary one; it must not exist")
     args = p.parse_args(argv)
+    if args.keep is not None and args.keep.exists():
+        raise SystemExit(f"--keep {args.keep}: already exists (the cold run needs an empty cache)")
     common = ["hydra/launcher=joblib", f"hydra.launcher.n_jobs={args.jobs}", "plots=false",
               "progress=false"]
-    with tempfile.TemporaryDirectory() as tmp:
-        tmp = Path(tmp)
+    with tempfile.TemporaryDirectory() as scratch:
+        tmp = Path(scratch) if args.keep is None else args.keep.resolve()
+        tmp.mkdir(parents=True, exist_ok=True)
         if args.preset:
             over = [f"+experiment={args.preset}", *common, f"cache_dir={tmp / 'cache'}"]
             cold = sweep(tmp / "cold", over)
