@@ -2,6 +2,9 @@
 
     python benchmarks/equal_compute.py                     # tuning seeds 0 1, webmap one loop
     python benchmarks/equal_compute.py --seeds 0 1 2 --counts 50 100 200 500 1000 2000
+    python benchmarks/equal_compute.py --hybrids fastslam1_rm fastslam1_rm_is ga_pso_fastslam_rm
+    python benchmarks/equal_compute.py --hybrids fastslam1_rm ga_pso_fastslam_rm \
+        --world world=random world.n_landmarks=300 world.density=0.01   # another world
 
 Gets the webmap one-loop physics episodes of the tuning seeds through the app's episode cache,
 then times each variant's filter over them in this process with ``time.process_time`` (CPU
@@ -32,7 +35,8 @@ sys.path.insert(0, str(ROOT))
 
 HYBRIDS = ("ga_fastslam", "pso_fastslam", "ga_pso_fastslam", "ga_pso_fastslam_c")
 SHORT = {"ga_fastslam": "ga", "pso_fastslam": "pso", "ga_pso_fastslam": "gapso",
-         "ga_pso_fastslam_c": "gapso_c"}
+         "ga_pso_fastslam_c": "gapso_c", "fastslam1_rm": "rm", "fastslam1_rm_is": "rm_is",
+         "ga_pso_fastslam_rm": "gapso_rm"}
 
 
 def _compose(overrides):
@@ -44,14 +48,15 @@ def _compose(overrides):
         return compose(config_name="config", overrides=overrides)
 
 
-def episode_and_noise(seed: int, tmp: Path):
-    """The seed's webmap one-loop episode (through the cache) and the nominal assumed noise."""
+def episode_and_noise(seed: int, tmp: Path, world=()):
+    """The seed's one-loop episode (webmap unless ``world`` overrides; through the cache) and
+    the nominal assumed noise."""
     from hybridslam.episode import load_episode
     from testbed.app.config import build_settings
     from testbed.app.run import assumed_noise, run
 
     over = [f"seed={seed}", "world.loops=1", "cache=true", "plots=false", "progress=false",
-            "variant=dead_reckoning"]
+            "variant=dead_reckoning", *world]
     run(_compose(over), tmp / f"ep{seed}", over)
     nominal, _, _ = assumed_noise(build_settings(_compose(over), over))
     return load_episode(tmp / f"ep{seed}" / "episode.npz"), nominal
@@ -75,20 +80,26 @@ def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--seeds", type=int, nargs="+", default=[0, 1])
     p.add_argument("--counts", type=int, nargs="+", default=[50, 100, 200, 400, 800, 1600])
+    p.add_argument("--hybrids", nargs="+", default=list(HYBRIDS), choices=sorted(SHORT),
+                   help="the variants whose filter time FastSLAM 1.0 / 2.0 are matched to")
+    p.add_argument("--world", nargs="*", default=[],
+                   help="app overrides of the episode (default: webmap, one loop)")
     args = p.parse_args(argv)
+    hybrids = tuple(args.hybrids)
     with tempfile.TemporaryDirectory() as tmp:
-        data = [(s, *episode_and_noise(s, Path(tmp))) for s in args.seeds]
+        data = [(s, *episode_and_noise(s, Path(tmp), args.world)) for s in args.seeds]
     # one untimed run of every variant first: numba compiles its kernels on first use (a few
     # seconds, docs/libraries.md), which would otherwise count as that variant's filter time
     s0, e0, n0 = data[0]
-    for v in (*HYBRIDS, "fastslam1", "fastslam2"):
+    for v in (*hybrids, "fastslam1", "fastslam2"):
         cpu_us_per_step(v, 50, e0, n0, s0)
     times = {v: float(np.median([cpu_us_per_step(v, None, e, n, s) for s, e, n in data]))
-             for v in HYBRIDS}
+             for v in hybrids}
     fits = {v: [float(np.median([cpu_us_per_step(v, m, e, n, s) for s, e, n in data]))
                 for m in args.counts] for v in ("fastslam1", "fastslam2")}
+    where = " ".join(args.world) or "webmap"
     print(f"filter CPU time per control step [us], median over seeds {args.seeds}, "
-          "webmap one loop (physics episodes)")
+          f"{where} one loop (physics episodes)")
     for v, t in times.items():
         print(f"  {v:<20} M = 100: {t:.0f}")
     counts = {}

@@ -2,7 +2,7 @@
 
 - **Groups.** Runs are pooled only within one *condition* (``condition_key``: world, robot,
   sensor, noise, sim, controller and simulator version; runs without one, e.g. recorded data,
-  by world name). Runs of different worlds or noise are never pooled.
+  by world name, which names the recording; ``dataset.*`` overrides never enter a label). Runs of different worlds or noise are never pooled.
 - **Labels.** A run's label is its variant plus the job overrides that vary across the runs
   read, other than ``variant``, ``seed``, ``filter_seed`` and the condition's own keys (e.g.
   ``ga_pso_fastslam generations=5``); runs without Hydra overrides add ``@M`` where a variant
@@ -44,7 +44,7 @@ DEFAULT_METRICS = ("rmse_pose_m", "rmse_landmarks_m", "rmse_pose_aligned_m",
                    "rmse_landmarks_aligned_m", "rmse_pose_ref_m", "rmse_landmarks_ref_m")
 _NOT_LABEL = {"variant", "seed", "filter_seed", "+experiment", "experiment", "cache",
               "cache_dir", "plots", "progress"}
-_CONDITION = ("world", "robot", "sensor", "noise", "sim", "controller")
+_CONDITION = ("world", "robot", "sensor", "noise", "sim", "controller", "dataset")
 
 
 def _key(override: str) -> tuple[str, str]:

@@ -1,0 +1,154 @@
+"""Equal compute, method by method: each method against FastSLAM 1.0 and 2.0 given its filter
+time, on the same episodes (docs/results.md's equal-compute tables).
+
+    python -m testbed.app.report.equal_compute SWEEP_DIR [SWEEP_DIR ...] [--target smoothing]
+
+A *method* is a variant with an equal-compute partner: ``fastslam1_eq_S`` / ``fastslam2_eq_S``
+(optionally with a source suffix such as ``_dense``) is FastSLAM at the particle count whose
+filter CPU time matched the method's (``benchmarks/equal_compute.py``), where ``S`` is the
+method's short name (:data:`SHORT`). Runs are grouped and paired as in ``hybridslam-report``
+(:mod:`.tables`: one condition per group, pairing on ``episode_sha256`` only, filter seeds
+averaged within an episode first), and every comparison uses the episodes the method and its
+partner share.
+
+For each method and metric (truth pose RMSE, the pose and landmark distances to the posterior
+reference where the runs have them) the table gives the method's mean with its 95 % t margin,
+each partner's, and the paired two-sided Wilcoxon p of partner against method; a second table
+gives what each got: particles, filter CPU time per step, median NEES (median over runs of the
+runs' medians), final surviving ancestors. With ``--target LABEL`` (e.g. the smoothing optimum
+on recorded data) every row also gives the ratio of its truth RMSE mean to the target's.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from hybridslam.errors import HybridSlamError
+from hybridslam.stats import mean_margin, paired_wilcoxon
+
+from .runs import ReportError, job_status, load_runs
+from .tables import Group, _per_episode, _value, build_groups
+
+# the short names of the methods in their equal-compute partners' names
+SHORT = {"ga_fastslam": "ga", "pso_fastslam": "pso", "ga_pso_fastslam": "gapso",
+         "ga_pso_fastslam_c": "gapso_c", "fastslam1_rm": "rm", "fastslam1_rm_is": "rm_is",
+         "ga_pso_fastslam_rm": "gapso_rm"}
+SUFFIXES = ("", "_dense", "_mrclam")
+METRICS = {"rmse_pose_m": "truth", "rmse_pose_ref_m": "reference",
+           "rmse_landmarks_ref_m": "landmarks to reference"}
+
+
+def partners(g: Group, method: str) -> dict[str, str]:
+    """``{"fastslam1": label, "fastslam2": label}`` of the method's partners in the group."""
+    out = {}
+    for fs in ("fastslam1", "fastslam2"):
+        found = [f"{fs}_eq_{SHORT[method]}{s}" for s in SUFFIXES
+                 if f"{fs}_eq_{SHORT[method]}{s}" in g.runs]
+        if len(found) > 1:
+            raise ReportError(f"{g.name}: {method} has several {fs} partners {found}; report "
+                              "one source at a time")
+        if found:
+            out[fs] = found[0]
+    return out
+
+
+def _runs(g: Group, label: str):
+    return [r for rs in g.runs[label].values() for r in rs]
+
+
+def _median(runs, key) -> float:
+    vals = [_value(r, key) for r in runs]
+    vals = [v for v in vals if math.isfinite(v)]
+    return float(np.median(vals)) if vals else math.nan
+
+
+def comparisons(g: Group, target: str | None = None) -> tuple[list[dict], list[dict]]:
+    """(one row per method, metric and partner; one row per label: what it got)."""
+    rows, costs, seen = [], [], []
+    tgt = target if target in g.runs else None
+    for method in (lab for lab in g.order if lab in SHORT):
+        pair = partners(g, method)
+        for fs, partner in pair.items():
+            episodes = sorted(set(g.runs[method]) & set(g.runs[partner]))
+            for metric, name in METRICS.items():
+                if not episodes or not all(math.isfinite(_value(r, metric))
+                                           for lab in (method, partner) for r in _runs(g, lab)):
+                    continue
+                a, _ = _per_episode(g.runs[method], episodes, metric)
+                b, _ = _per_episode(g.runs[partner], episodes, metric)
+                rows.append({"group": g.name, "method": method, "partner": partner,
+                             "metric": name, "n": len(episodes),
+                             "method_mean": mean_margin(a), "partner_mean": mean_margin(b),
+                             "better_on": int(np.sum(a < b)), "p": paired_wilcoxon(b, a)})
+        seen += [lab for lab in (method, *pair.values()) if lab not in seen]
+    def truth(lab):
+        return float(np.mean([_value(r, "rmse_pose_m") for r in _runs(g, lab)]))
+
+    base = [lab for lab in g.order if lab not in seen and lab in ("fastslam1", "fastslam2")]
+    for lab in ([tgt] if tgt else []) + base + seen:
+        runs = _runs(g, lab)
+        costs.append({"group": g.name, "label": lab, "runs": len(runs),
+                      "particles": _median(runs, "particles"),
+                      "cpu_us": float(np.mean([_value(r, "filter_cpu_us_per_step")
+                                               for r in runs])),
+                      "nees_median": _median(runs, "nees_pose_median"),
+                      "ancestors": float(np.mean([_value(r, "ancestors_final") for r in runs])),
+                      "truth": truth(lab),
+                      "vs_target": truth(lab) / truth(tgt) if tgt else math.nan})
+    return rows, costs
+
+
+def _mm(x) -> str:
+    return f"{x[0]:.2f} ± {x[1]:.2f}" if math.isfinite(x[1]) else f"{x[0]:.2f}"
+
+
+def markdown(groups, target=None) -> str:
+    lines = []
+    for g in groups:
+        rows, costs = comparisons(g, target)
+        if not rows:
+            continue
+        lines += [f"## {g.name}", "", "| method (M = 100) | metric [m] | n | method | "
+                  "FastSLAM at its time | | method better on | p |", "|---|---|---|---|---|"
+                  "---|---|---|"]
+        for r in rows:
+            lines.append(f"| {r['method']} | {r['metric']} | {r['n']} | {_mm(r['method_mean'])}"
+                         f" | {_mm(r['partner_mean'])} | {r['partner']} | {r['better_on']}/"
+                         f"{r['n']} | {r['p']:.3g} |")
+        lines += ["", "| label | runs | M | filter CPU [us/step] | median NEES | ancestors "
+                  "(final) | truth RMSE [m] |" + (f" / {target} |" if target else ""),
+                  "|---|---|---|---|---|---|---|" + ("---|" if target else "")]
+        for c in costs:
+            m = f"{c['particles']:.0f}" if math.isfinite(c["particles"]) else "-"
+            lines.append(f"| {c['label']} | {c['runs']} | {m} | "
+                         f"{c['cpu_us']:.0f} | {c['nees_median']:.3g} | {c['ancestors']:.1f} | "
+                         f"{c['truth']:.2f} |" + (f" {c['vs_target']:.2f} |" if target else ""))
+        lines.append("")
+    return "\n".join(lines) or "no method with an equal-compute partner in these runs\n"
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m testbed.app.report.equal_compute",
+                                     description=__doc__.split("\n")[0])
+    parser.add_argument("folders", type=Path, nargs="+", metavar="SWEEP_DIR")
+    parser.add_argument("--target", help="a label whose truth RMSE each row is divided by "
+                        "(e.g. smoothing)")
+    args = parser.parse_args(argv)
+    try:
+        status = job_status(args.folders)
+        groups = build_groups(load_runs(args.folders, status))
+        print(status.line() + "\n")
+        print(markdown(groups, args.target))
+    except HybridSlamError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return 2
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,70 @@
+"""The equal-compute report on hand-written runs: each method against its FastSLAM partners on
+the episodes they share, statistics recomputed here independently."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.stats import wilcoxon
+
+from testbed.app.report.equal_compute import main, partners
+from testbed.app.report.runs import load_runs
+from testbed.app.report.tables import build_groups
+
+from test_report import _write
+
+RNG = np.random.default_rng(3)
+TRUTH = {v: RNG.uniform(2, 6, size=(6, 2)) for v in
+         ("fastslam1_rm", "fastslam1_eq_rm", "fastslam2_eq_rm", "smoothing")}
+
+
+def _sweep(tmp_path, drop_partner_episode=False):
+    for v, table in TRUTH.items():
+        for seed, values in enumerate(table):
+            if drop_partner_episode and v == "fastslam1_eq_rm" and seed == 5:
+                continue
+            for fs, value in enumerate(values):
+                _write(tmp_path / "runs", v, seed, float(value), filter_seed=fs,
+                       rmse_pose_ref_m=float(value) / 2, filter_cpu_us_per_step=100.0 + fs,
+                       ancestors_final=2.0, nees_pose_median=4.0 + fs)
+    return tmp_path / "runs"
+
+
+def test_each_method_meets_its_partners_on_shared_episodes(tmp_path, capsys):
+    runs = _sweep(tmp_path, drop_partner_episode=True)
+    g = build_groups(load_runs([runs]))[0]
+    assert partners(g, "fastslam1_rm") == {"fastslam1": "fastslam1_eq_rm",
+                                           "fastslam2": "fastslam2_eq_rm"}
+    assert main([str(runs), "--target", "smoothing"]) == 0
+    out = capsys.readouterr().out
+    method = TRUTH["fastslam1_rm"].mean(axis=1)
+    fs1 = TRUTH["fastslam1_eq_rm"].mean(axis=1)
+    # FastSLAM 1.0's partner lacks episode 5: that comparison uses episodes 0-4 only
+    row = next(line for line in out.splitlines() if "| truth |" in line
+               and "fastslam1_eq_rm" in line)
+    cells = [c.strip() for c in row.split("|")]
+    assert cells[3] == "5"
+    assert cells[4].startswith(f"{method[:5].mean():.2f} ± ")
+    assert cells[5].startswith(f"{fs1[:5].mean():.2f} ± ")
+    assert cells[7] == f"{int(np.sum(method[:5] < fs1[:5]))}/5"
+    assert float(cells[8]) == pytest.approx(wilcoxon(fs1[:5], method[:5]).pvalue, rel=5e-3)
+    fs2_row = next(line for line in out.splitlines() if "| reference |" in line
+                   and "fastslam2_eq_rm" in line)
+    assert fs2_row.split("|")[3].strip() == "6"
+    # the cost table: the target first, the ratio of truth means to it
+    cost = next(line for line in out.splitlines() if line.startswith("| fastslam1_rm | 12 |"))
+    ratio = TRUTH["fastslam1_rm"].mean() / TRUTH["smoothing"].mean()
+    assert cost.rstrip(" |").endswith(f"{ratio:.2f}")
+    assert "| 4.5 |" in cost  # median of the runs' NEES medians (4 and 5)
+
+
+def test_without_partners_it_says_so(tmp_path, capsys):
+    for seed in range(3):
+        _write(tmp_path / "runs", "fastslam1", seed, 1.0 + seed)
+    assert main([str(tmp_path / "runs")]) == 0
+    assert "no method with an equal-compute partner" in capsys.readouterr().out
+
+
+def test_a_missing_folder_is_exit_2(tmp_path, capsys):
+    assert main([str(tmp_path / "nothing")]) == 2
+    assert "nothing" in capsys.readouterr().err
