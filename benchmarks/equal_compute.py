@@ -82,6 +82,8 @@ def main(argv=None) -> int:
     p.add_argument("--counts", type=int, nargs="+", default=[50, 100, 200, 400, 800, 1600])
     p.add_argument("--hybrids", nargs="+", default=list(HYBRIDS), choices=sorted(SHORT),
                    help="the variants whose filter time FastSLAM 1.0 / 2.0 are matched to")
+    p.add_argument("--fastslams", nargs="+", default=["fastslam1", "fastslam2"],
+                   choices=["fastslam1", "fastslam2"], help="the filters given more particles")
     p.add_argument("--world", nargs="*", default=[],
                    help="app overrides of the episode (default: webmap, one loop)")
     args = p.parse_args(argv)
@@ -91,15 +93,15 @@ def main(argv=None) -> int:
     # one untimed run of every variant first: numba compiles its kernels on first use (a few
     # seconds, docs/libraries.md), which would otherwise count as that variant's filter time
     s0, e0, n0 = data[0]
-    for v in (*hybrids, "fastslam1", "fastslam2"):
+    for v in (*hybrids, *args.fastslams):
         cpu_us_per_step(v, 50, e0, n0, s0)
     times = {v: float(np.median([cpu_us_per_step(v, None, e, n, s) for s, e, n in data]))
              for v in hybrids}
     fits = {v: [float(np.median([cpu_us_per_step(v, m, e, n, s) for s, e, n in data]))
-                for m in args.counts] for v in ("fastslam1", "fastslam2")}
+                for m in args.counts] for v in args.fastslams}
     where = " ".join(args.world) or "webmap"
     print(f"filter CPU time per control step [us], median over seeds {args.seeds}, "
-          f"{where} one loop (physics episodes)")
+          f"{where}, one loop")
     for v, t in times.items():
         print(f"  {v:<20} M = 100: {t:.0f}")
     counts = {}

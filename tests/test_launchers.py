@@ -17,7 +17,10 @@ from testbed.app.report.runs import job_status
 
 PRESETS = {"comparison": 8 * 30 * 3, "tuning": 14 * 3 * 30, "particles": 3 * 6 * 10,
            "ga_generations": 6 * 10, "pso_iterations": 6 * 10, "runs": 2 * 30,
-           "equal_compute": 8 * 30, "comparison_kinematic": 8 * 30}
+           "equal_compute": 8 * 30, "comparison_kinematic": 8 * 30,
+           "resample_move": 9 * 30 * 3, "resample_move_dense": 8 * 20 * 2,
+           "resample_move_mrclam": 9 * 3 * 4}
+REAL_DATA = {"resample_move_mrclam"}  # recorded episodes: no simulation to cache, no reference
 
 
 def _check(folder, n):
@@ -69,7 +72,10 @@ def test_every_preset_composes_and_defines_its_sweep(name):
 
     with initialize_config_dir(version_base="1.3", config_dir=str(conf_dir())):
         cfg = compose("config", overrides=[f"+experiment={name}"], return_hydra_config=True)
-    assert cfg.cache is True and cfg.reference is True and cfg.world.loops == 1
+    if name in REAL_DATA:
+        assert cfg.reference is False and cfg.dataset.name == "mrclam"
+    else:
+        assert cfg.cache is True and cfg.reference is True and cfg.world.loops == 1
     params = OmegaConf.to_container(cfg.hydra.sweeper.params)
     parsed = OverridesParser.create().parse_overrides([f"{k}={v}" for k, v in params.items()])
     jobs = BasicSweeper.split_arguments(parsed, None)[0]
@@ -78,6 +84,7 @@ def test_every_preset_composes_and_defines_its_sweep(name):
     seeds = {o for job in jobs for o in job if o.startswith("seed=")}
     held_out = name != "tuning"
     assert all((int(s[5:]) >= 100) == held_out for s in seeds)
+    assert seeds or name in REAL_DATA
     # every variant a preset names exists
     variants = {o.split("=", 1)[1] for job in jobs for o in job if o.startswith("variant=")}
     assert variants and all((conf_dir() / "variant" / f"{v}.yaml").is_file() for v in variants)

@@ -1,0 +1,13 @@
+# FastSLAM 1.0 at the compute of the GA/PSO-centred resample-move (ga_pso_fastslam_rm, M = 100, 1647 us of
+# filter CPU time per control step): M = 3670,
+# measured on kinematic episodes of the dense random world of +experiment=resample_move_dense (tuning seeds 0 and 1) by
+# `python benchmarks/equal_compute.py --hybrids fastslam1_rm fastslam1_rm_is ga_pso_fastslam_rm --fastslams fastslam1 --counts 400 800 1600 3200 6400 --world sim.engine=kinematic world=random world.n_landmarks=300 world.density=0.01 'world.seed=${seed}'`
+# (CPU time, numba kernels warmed up first; docs/benchmarks.md). resample_threshold: the
+# equal-compute FastSLAM's, chosen on tuning seeds 0-29 (docs/results.md, Equal compute).
+defaults:
+  - particle_filter_schema
+  - _self_
+
+name: fastslam1_eq_gapso_rm_dense
+particles: 3670
+resample_threshold: 0.5

@@ -1,0 +1,13 @@
+# FastSLAM 1.0 at the compute of the fixed-lag resample-move control (fastslam1_rm, M = 100, 82 us of
+# filter CPU time per control step): M = 655,
+# measured on MRCLAM dataset 6 robot 1, the first 300 s by
+# `python benchmarks/equal_compute.py --hybrids fastslam1_rm fastslam1_rm_is ga_pso_fastslam_rm --fastslams fastslam1 --counts 100 200 400 800 1600 3200 --world dataset=mrclam dataset.path=../shared/data/mrclam dataset.duration_s=300`
+# (CPU time, numba kernels warmed up first; docs/benchmarks.md). resample_threshold: the
+# equal-compute FastSLAM's, chosen on tuning seeds 0-29 (docs/results.md, Equal compute).
+defaults:
+  - particle_filter_schema
+  - _self_
+
+name: fastslam1_eq_rm_mrclam
+particles: 655
+resample_threshold: 0.5
