@@ -19,7 +19,7 @@ PRESETS = {"comparison": 8 * 30 * 3, "tuning": 14 * 3 * 30, "particles": 3 * 6 *
            "ga_generations": 6 * 10, "pso_iterations": 6 * 10, "runs": 2 * 30,
            "equal_compute": 8 * 30, "comparison_kinematic": 8 * 30,
            "resample_move": 9 * 30 * 3, "resample_move_dense": 8 * 20 * 2,
-           "resample_move_mrclam": 9 * 3 * 4}
+           "resample_move_mrclam": 9 * 3 * 4, "resample_move_tuning": 2 * 3 * 30}
 REAL_DATA = {"resample_move_mrclam"}  # recorded episodes: no simulation to cache, no reference
 
 
@@ -82,7 +82,7 @@ def test_every_preset_composes_and_defines_its_sweep(name):
     if PRESETS[name] is not None:
         assert len(jobs) == PRESETS[name]
     seeds = {o for job in jobs for o in job if o.startswith("seed=")}
-    held_out = name != "tuning"
+    held_out = not name.endswith("tuning")
     assert all((int(s[5:]) >= 100) == held_out for s in seeds)
     assert seeds or name in REAL_DATA
     # every variant a preset names exists
