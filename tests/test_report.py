@@ -142,3 +142,13 @@ def test_a_closed_loop_run_without_an_episode_key_is_named(tmp_path, capsys):
     _write(tmp_path / "runs", "fastslam1", 0, 0.3, steer_by="estimate")
     assert main([str(tmp_path / "runs"), "--no-figures"]) == 2
     assert "no episode_key" in capsys.readouterr().err
+
+
+def test_the_terminal_names_at_most_ten_missing_jobs_and_counts_them_all(tmp_path):
+    from testbed.app.report.runs import JobStatus
+
+    status = JobStatus(expected=40, missing=[(tmp_path, n, [f"seed={n}"]) for n in range(25)])
+    short, full = status.line(limit=10), status.line()
+    assert short.startswith("jobs: INCOMPLETE: 25 of 40") and full.startswith(short[:30])
+    assert "#9 missing" in short and "#10 missing" not in short and "15 more" in short
+    assert all(f"#{n} missing (seed={n})" in full for n in range(25))

@@ -140,7 +140,9 @@ def main(argv=None) -> int:
     except HybridSlamError as err:
         print(f"hybridslam-report: error: {' '.join(str(err).split())}", file=sys.stderr)
         return 2
-    sys.stdout.write(text)
+    # the terminal names the first 10 missing jobs; summary.md keeps the whole list
+    first, _, rest = text.partition("\n")
+    sys.stdout.write(status.line(limit=10) + "\n" + rest if first == status.line() else text)
     return 1 if args.strict and not status.complete else 0
 
 

@@ -85,7 +85,8 @@ def comparisons(g: Group, target: str | None = None) -> tuple[list[dict], list[d
                              "metric": name, "n": len(episodes),
                              "method_mean": mean_margin(a), "partner_mean": mean_margin(b),
                              "better_on": int(np.sum(a < b)), "p": paired_wilcoxon(b, a)})
-        seen += [lab for lab in (method, *pair.values()) if lab not in seen]
+        if pair:
+            seen += [lab for lab in (method, *pair.values()) if lab not in seen]
     def truth(lab):
         return float(np.mean([_value(r, "rmse_pose_m") for r in _runs(g, lab)]))
 
@@ -142,7 +143,7 @@ def main(argv=None) -> int:
     try:
         status = job_status(args.folders)
         groups = build_groups(load_runs(args.folders, status))
-        print(status.line() + "\n")
+        print(status.line(limit=10) + "\n")
         print(markdown(groups, args.target))
     except HybridSlamError as e:
         print(f"error: {e}", file=sys.stderr)

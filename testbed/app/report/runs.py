@@ -124,8 +124,9 @@ class JobStatus:
     def complete(self) -> bool:
         return not self.failed and not self.missing and not self.incomplete
 
-    def line(self) -> str:
-        """The report's first line."""
+    def line(self, limit: int | None = None) -> str:
+        """The report's first line; with ``limit``, at most that many jobs are named (the
+        count stays whole)."""
         if not self.expected and self.unchecked:
             return ("jobs: UNCHECKED: no multirun.yaml in " + ", ".join(map(str, self.unchecked))
                     + "; missing or failed jobs cannot be listed" + self._incomplete_text())
@@ -136,6 +137,9 @@ class JobStatus:
             items = [f"#{n} {_ended(sweep / str(n))} ({' '.join(o)})"
                      for sweep, n, o in self.failed]
             items += [f"#{n} missing ({' '.join(o)})" for _, n, o in self.missing]
+            if limit is not None and len(items) > limit:
+                items = items[:limit] + [f"... and {len(items) - limit} more (hybridslam-report's summary.md "
+                                         "names them all)"]
             text = (f"jobs: INCOMPLETE: {bad} of {self.expected} jobs failed or missing: "
                     + "; ".join(items))
         if self.unchecked:
