@@ -120,7 +120,7 @@ def markdown(groups, target=None) -> str:
         for r in rows:
             lines.append(f"| {r['method']} | {r['metric']} | {r['n']} | {_mm(r['method_mean'])}"
                          f" | {_mm(r['partner_mean'])} | {r['partner']} | {r['better_on']}/"
-                         f"{r['n']} | {r['p']:.3g} |")
+                         f"{r['n']} | {r['p']:.3g} |" if r["n"] > 1 else f"{r['n']} | n/a |")
         lines += ["", "| label | runs | M | filter CPU [us/step] | median NEES | ancestors "
                   "(final) | truth RMSE [m] |" + (f" / {target} |" if target else ""),
                   "|---|---|---|---|---|---|---|" + ("---|" if target else "")]
