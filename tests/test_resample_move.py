@@ -208,6 +208,47 @@ def test_history_snapshots_and_maps_stay_consistent(episode):
     assert stage.last["lag_distinct"] > 1 / 25
 
 
+def test_a_near_zero_walk_leaves_pose_and_map_as_they_were(episode, monkeypatch):
+    """In the filter, with walk_scale 1e-9 (acceptance ~1) every move's write-back must give
+    back the particle's pose and lag landmarks to round-off: the re-run from the snapshots at
+    the unmoved block is the particle's own map, and the lag innovations of the filter's own
+    samples are motion-prior draws under the target's covariances (Mahalanobis ~ chi2(3))."""
+    from hybridslam.soft import resample_move as rm
+
+    move, seen = rm.ResampleMoveStage._move, {"pose": 0.0, "map": 0.0, "rerun": 0.0, "maha": []}
+
+    def checked(self, ctx, hist):
+        p, target = ctx.particles, hist.target(ctx.observation_cov)
+        slots = np.repeat(target.slots[None], p.size, axis=0)
+        mu0, S0, _ = p.gather(slots)
+        pose0, block, pid = p.poses.copy(), hist.block(), np.arange(p.size)
+        mu, S, known = target.mu0.copy(), target.S0.copy(), target.known0.copy()
+        for k, e in enumerate(target.epochs):
+            loc = target.loc[k]
+            _, mu[:, loc], S[:, loc] = ekf_update(block[:, k], e.z, mu[:, loc], S[:, loc],
+                                                  known[:, loc], target.R)
+            known[:, loc] = True
+        seen["rerun"] = max(seen["rerun"], np.abs(mu - mu0).max(), np.abs(S - S0).max())
+        d = target.innovations(block, pid)
+        seen["maha"].append(-2 * (target.log_motion(d, block, pid) - target._const.sum()))
+        move(self, ctx, hist)
+        mu1, _, _ = p.gather(slots)
+        seen["pose"] = max(seen["pose"], np.abs(p.poses - pose0).max())
+        seen["map"] = max(seen["map"], np.abs(mu1 - mu0).max())
+
+    monkeypatch.setattr(rm.ResampleMoveStage, "_move", checked)
+    spec = variant_spec("fastslam1_rm")
+    spec["stages"][0]["walk_scale"] = 1e-9
+    cfg = _variant("fastslam1_rm", particles=30, stages=spec["stages"])
+    run_filter(episode, cfg, seed=1)
+    assert cfg.stages[0].options.walk_scale == 1e-9
+    assert len(seen["maha"]) > 10
+    assert seen["rerun"] < 1e-9
+    assert seen["pose"] < 1e-7 and seen["map"] < 1e-6
+    maha = np.concatenate(seen["maha"]) / 2  # per lag epoch
+    assert 2.0 < maha.mean() < 4.5
+
+
 def test_nees_is_sane_on_a_kinematic_episode(episode):
     """Median over seeds of the pose NEES median (3 dof): the moves must not make the cloud
     overconfident (per-seed values scatter widely, for FastSLAM 1.0 as well)."""
