@@ -11,7 +11,9 @@ filter's own lag innovations under the target's linearised motion covariance (3 
     # hybridslam-run sim.engine=kinematic world.loops=1 seed=0 variant=fastslam1 plots=false
 """
 import sys
+
 import numpy as np
+
 from hybridslam.config import FilterConfig
 from hybridslam.episode import load_episode
 from hybridslam.landmarks import ekf_update

@@ -18,11 +18,16 @@ in distribution as FastSLAM 1.0): per-episode means over filter seeds, paired di
 Each variant's per-episode value is the mean over the filter seeds it ran (6 for fastslam1
 and fastslam1_rm, 3 for the placebo, which was not run at filter seeds 1002-1004).
 """
-import json, glob
+import glob
+import json
+
 import numpy as np
 from scipy.stats import wilcoxon
+
 g = {}
-for d, lab in [("runs/ref_a", None), ("runs/fs_a", None), ("runs/fs_c", None), ("runs/ref_b", "rm_w1e-6"), ("runs/fs_b", "rm_w1e-6")]:
+SWEEPS = [("runs/ref_a", None), ("runs/fs_a", None), ("runs/fs_c", None),
+          ("runs/ref_b", "rm_w1e-6"), ("runs/fs_b", "rm_w1e-6")]
+for d, lab in SWEEPS:
     for f in glob.glob(d + "/*/metrics.json"):
         m = json.load(open(f))
         v = lab or {"fastslam1": "fs1", "fastslam1_rm": "rm_w0.5"}[m["variant"]]
