@@ -68,6 +68,17 @@ def test_key_names_the_engine_and_what_decides_the_episode():
     assert kinematic_key(_settings(*KIN, "seed=1"))[1] == cond
 
 
+def test_random_layouts_are_replicates_of_one_kinematic_condition():
+    dense = (*KIN, "world=random", "world.n_landmarks=60", "world.density=0.01")
+    a = _settings(*dense, "seed=1", "world.seed=1")
+    b = _settings(*dense, "seed=2", "world.seed=2")
+    assert not np.array_equal(a.world.landmarks, b.world.landmarks)
+    assert kinematic_key(a)[1] == kinematic_key(b)[1] and kinematic_key(a)[0] != kinematic_key(b)[0]
+    # another kind of random world is another condition
+    c = _settings(*dense[:-1], "world.density=0.02", "seed=1", "world.seed=1")
+    assert kinematic_key(c)[1] != kinematic_key(a)[1]
+
+
 @pytest.mark.parametrize("extra, says", [
     ("sim.steer_by=estimate", "sim.steer_by=estimate"),
     ("task=navigate", "task=navigate"),

@@ -4,7 +4,8 @@
 # Metropolis-Hastings ratio (motion terms x predictive likelihoods of its landmark EKFs re-run over
 # the lag). Copies of one ancestor then diverge in path and map. docs/algorithms.md section 8.
 # lag 2, walk_scale 0.5, trigger resampled (and proposal_scale 1.0) chosen on tuning seeds 0-9 of the
-# kinematic webmap (docs/results.md, benchmarks/study_resample_move.py).
+# kinematic webmap (the retired study script) and confirmed on the physics tuning seeds 0-29
+# (+experiment=resample_move_tuning: the lowest distance to the posterior reference; docs/results.md).
 defaults:
   - particle_filter_schema
   - _self_

@@ -2,7 +2,8 @@
 # of the Metropolis-Hastings step: each random-walk block carries the weight pi(b') / pi(b) and
 # the particle keeps the old or the new block unbiasedly. docs/algorithms.md section 8.
 # lag 2, walk_scale 0.5, trigger resampled (and proposal_scale 1.0) chosen on tuning seeds 0-9 of the
-# kinematic webmap (docs/results.md, benchmarks/study_resample_move.py).
+# kinematic webmap (the retired study script) and confirmed on the physics tuning seeds 0-29
+# (+experiment=resample_move_tuning: the lowest distance to the posterior reference; docs/results.md).
 defaults:
   - particle_filter_schema
   - _self_

@@ -133,7 +133,7 @@ def build_groups(runs: list[Run]) -> list[Group]:
         names[g.name] += 1
     for g in groups:
         if names[g.name] > 1 or g.condition is None:
-            g.name = f"{g.name} [{(g.condition or 'no condition key')[:8]}]"
+            g.name = f"{g.name} [{g.condition[:8] if g.condition else 'no condition key'}]"
         common = None
         for label_runs in g.runs.values():
             for rs in label_runs.values():
