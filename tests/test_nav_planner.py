@@ -118,4 +118,6 @@ def test_forest_valid_by_construction(seed):
 
 def test_forest_too_dense_is_a_clear_error():
     with pytest.raises(ConfigError, match="n_trees"):
-        load_world(world_path("forest"), n_trees=2000, min_separation=0.5, passage=3.0)
+        # a small field (the same path as a large one: every draw fails the passage check)
+        load_world(world_path("forest"), area=[24.0, 16.0], n_trees=300, min_separation=0.5,
+                   passage=3.0, edge=2.0)
