@@ -22,6 +22,8 @@ defaults:
 #             and sim are then unused); the estimator assumes the episode's recorded noise
 #             unless `noise` is overridden on the command line
 #   progress  progress bar on stderr: null = only when stderr is a terminal
+#   compile_ahead  on a fresh install, compile the filter's kernels in a second process while
+#             the physics runs (hybridslam/warmup.py); nothing starts once they are cached
 #   plots     write map.png and errors.png
 #   record.weights  save every epoch's log weights before and after each GA/PSO stage
 #             (weights.npz) and plot how the stages changed them (weights.png)

@@ -7,12 +7,19 @@ elements, whose per-call overhead dominated a FastSLAM 1.0 step at M = 100
 by operation, in the same association and with no fused multiply-adds or ``fastmath``, and
 sums with :func:`pairwise_sum`, numpy's own summation order, so that its results are the
 numpy ones bit for bit (the elementary functions are the C library's in both). Compiled
-code is cached on disk (``cache=True``): only the first run after an install compiles.
+code is cached on disk (``cache=True``): only the first run after an install compiles, and
+``hybridslam-run`` does that in a second process while the physics runs
+(:mod:`hybridslam.warmup`).
+
+Large filters (M = 10 000, or long blocks) share the particles of the passes that dominate
+them out over numba's threads (:class:`ThreadedKernel`), with the serial kernels' bits.
 """
 
 from __future__ import annotations
 
+import contextlib
 import math
+import types
 
 import numba
 import numpy as np
@@ -20,11 +27,84 @@ import numpy as np
 # log(2 pi), as hybridslam.gaussian has it
 LOG_2PI = float(np.log(2.0 * np.pi))
 
+# index 0 as a typed integer: a literal 0 passed from one kernel to another compiles the
+# callee a second time for the type Literal[int](0), a second or so of a first run each
+FIRST = np.int64(0)
+
 
 def kernel(fn):
     """Compile ``fn`` with numba: no Python objects, cached, the GIL released, numpy's float
     semantics (a division by zero gives inf or nan, as the numpy code did, never an exception)."""
     return numba.njit(cache=True, nogil=True, error_model="numpy")(fn)
+
+
+# Below this many independent iterations (particles x steps, say) a threaded call costs more in
+# waking the threads than it saves: small filters keep the serial form (M = 100 on the webmap:
+# 900 per block of 9 steps, 100-200 per epoch).
+PARALLEL_WORK = 4096
+
+
+class ThreadedKernel:
+    """A kernel whose outer loop (``numba.prange``) runs over independent iterations, compiled
+    twice from one source: serially (``prange`` is ``range`` there) and with numba's parallel
+    loops over ``numba.get_num_threads()`` threads. A call names its ``work`` (the iteration
+    count); the threaded form runs where ``work >= PARALLEL_WORK`` and more than one thread is
+    allowed, and is compiled on first use only (large filters).
+
+    Each iteration writes its own outputs and reads only its inputs, so both forms give the same
+    bits whatever the thread count (no reduction crosses iterations). The thread count is numba's:
+    ``NUMBA_NUM_THREADS`` (default: the CPUs this process may use) or ``numba.set_num_threads``;
+    joblib's workers (``hydra/launcher=joblib``) get their share of the cores through it.
+    """
+
+    def __init__(self, fn):
+        self.py_func = fn
+        self.serial = kernel(fn)
+        self._threaded = None
+
+    @property
+    def threaded(self):
+        if self._threaded is None:
+            # a distinct qualified name: numba's cache keys entries by function and signature,
+            # not by the parallel flag, so one name for both forms would load the wrong one
+            fn = self.py_func
+            twin = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_threaded",
+                                      fn.__defaults__, fn.__closure__)
+            twin.__qualname__ = fn.__qualname__ + "_threaded"
+            twin.__module__ = fn.__module__
+            self._threaded = numba.njit(cache=True, nogil=True, error_model="numpy",
+                                        parallel=True)(twin)
+        return self._threaded
+
+    def __call__(self, work: int, *args):
+        return (self.threaded if use_threads(work) else self.serial)(*args)
+
+
+_forced: bool | None = None
+
+
+def use_threads(work: int) -> bool:
+    """Whether a threaded kernel with ``work`` iterations runs threaded."""
+    if _forced is not None:
+        return _forced
+    return work >= PARALLEL_WORK and numba.get_num_threads() > 1
+
+
+@contextlib.contextmanager
+def forced_threads(on: bool):
+    """Inside the block every threaded kernel runs threaded (``on``) or serially, whatever its
+    work: the tests compare the two forms, the compile-ahead warm-up compiles both."""
+    global _forced
+    before, _forced = _forced, on
+    try:
+        yield
+    finally:
+        _forced = before
+
+
+def threaded_kernel(fn):
+    """:class:`ThreadedKernel` of ``fn`` (a decorator)."""
+    return ThreadedKernel(fn)
 
 
 @kernel
@@ -107,7 +187,7 @@ def log_sum_exp(lw, scale):
     buf = np.empty(m)
     for i in range(m):
         buf[i] = math.exp(scale * lw[i] - top)
-    return top + math.log(pairwise_sum(buf, 0, m))
+    return top + math.log(pairwise_sum(buf, FIRST, m))
 
 
 @kernel

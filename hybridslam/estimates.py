@@ -11,38 +11,58 @@ carries one (FastSLAM 2.0 between samples), else zero.
 
 import math
 
+import numba
 import numpy as np
 
 from .angles import wrap
-from .compiled import kernel
+from .compiled import FIRST, kernel, threaded_kernel
 
 
-@kernel
+@threaded_kernel
 def _position_and_trig(poses, w, mean, sin, cos):
-    # per hypothesis set b: the weighted mean position (sums in particle order, as numpy's
-    # matmul over the strided positions) and the sines and cosines of the headings
+    # the sines and cosines of every heading (independent: shared out by set, or by particle
+    # where there is one set), then per hypothesis set b the weighted mean position (sums in
+    # particle order, as numpy's matmul over the strided positions)
     n_sets, m, _ = poses.shape
-    for b in range(n_sets):
+    if n_sets > 1:
+        for b in numba.prange(n_sets):
+            for i in range(m):
+                sin[b, i] = math.sin(poses[b, i, 2])
+                cos[b, i] = math.cos(poses[b, i, 2])
+    else:
+        for i in numba.prange(m):
+            sin[0, i] = math.sin(poses[0, i, 2])
+            cos[0, i] = math.cos(poses[0, i, 2])
+    for b in numba.prange(n_sets):
         sx = sy = 0.0
         for i in range(m):
             sx += w[i] * poses[b, i, 0]
             sy += w[i] * poses[b, i, 1]
-            sin[b, i] = math.sin(poses[b, i, 2])
-            cos[b, i] = math.cos(poses[b, i, 2])
         mean[b, 0], mean[b, 1] = sx, sy
 
 
-@kernel
+@threaded_kernel
 def _deviations(poses, w, mean, s, c, dev, dev_w):
-    # the circular mean heading, the deviations (heading wrapped) and the weighted ones
+    # the circular mean heading of each set, then the deviations (heading wrapped) and the
+    # weighted ones, independent per (set, particle)
     n_sets, m, _ = poses.shape
     for b in range(n_sets):
         mean[b, 2] = math.atan2(s[b], c[b])
-        for i in range(m):
-            for u in range(3):
-                d = poses[b, i, u] - mean[b, u]
-                dev[b, i, u] = wrap(d) if u == 2 else d
-                dev_w[b, i, u] = dev[b, i, u] * w[i]
+    if n_sets > 1:
+        for b in numba.prange(n_sets):
+            for i in range(m):
+                _deviation(poses, w, mean, b, i, dev, dev_w)
+    else:
+        for i in numba.prange(m):
+            _deviation(poses, w, mean, FIRST, i, dev, dev_w)
+
+
+@kernel
+def _deviation(poses, w, mean, b, i, dev, dev_w):
+    for u in range(3):
+        d = poses[b, i, u] - mean[b, u]
+        dev[b, i, u] = wrap(d) if u == 2 else d
+        dev_w[b, i, u] = dev[b, i, u] * w[i]
 
 
 def pose_estimate(poses, weights, pose_covs=None):
@@ -68,13 +88,14 @@ def pose_estimate(poses, weights, pose_covs=None):
     n = flat.shape[0]
     mean = np.empty((n, 3))
     trig = np.empty((2, n, m))  # sines, cosines: one allocation
-    _position_and_trig(flat, weights, mean, trig[0], trig[1])
+    work = n * m
+    _position_and_trig(work, flat, weights, mean, trig[0], trig[1])
     # the weighted sums of the heading's sine and cosine, in their former shapes lead + (m,)
     # (a dot product for one set, a matrix-vector product for many: the same BLAS calls)
     s = trig[0].reshape(lead + (m,)) @ weights
     c = trig[1].reshape(lead + (m,)) @ weights
     dev = np.empty((2, n, m, 3))  # deviations, weighted deviations
-    _deviations(flat, weights, mean, np.reshape(s, -1), np.reshape(c, -1), dev[0], dev[1])
+    _deviations(work, flat, weights, mean, np.reshape(s, -1), np.reshape(c, -1), dev[0], dev[1])
     cov = np.swapaxes(dev[1].reshape(poses.shape), -1, -2) @ dev[0].reshape(poses.shape)
     mean = mean.reshape(lead + (3,))
     if pose_covs is not None:

@@ -24,15 +24,16 @@ particle).
 
 import math
 
+import numba
 import numpy as np
 
 from .angles import wrap
-from .compiled import kernel, pairwise_sum
+from .compiled import pairwise_sum, threaded_kernel
 from .gaussian import LOG_2PI
 from .models.observation import inverse_observation, inverse_observation_jacobian
 
 
-@kernel
+@threaded_kernel
 def _landmark_ekfs(poses, z, mu, S, known, R, mu_init, S_init, loglik, mu_new, S_new):
     """For every hypothesis h, particle i and observation k: the log density of ``z[k]`` from
     ``poses[h, i]`` summed over the known landmarks into ``loglik[h, i]`` and, where ``mu_new``
@@ -40,13 +41,16 @@ def _landmark_ekfs(poses, z, mu, S, known, R, mu_init, S_init, loglik, mu_new, S
     n_hyp, m, _ = poses.shape
     j = known.shape[1]
     update = mu_new.shape[0] > 0
-    ll = np.zeros(j)
+    # each particle's terms in its own row: the particles are independent (a threaded call
+    # shares them out)
+    ll = np.zeros(m * j)
     for h in range(n_hyp):
-        for i in range(m):
+        for i in numba.prange(m):
             x0, x1, x2 = poses[h, i, 0], poses[h, i, 1], poses[h, i, 2]
+            row = i * j
             for k in range(j):
                 if not known[i, k]:
-                    ll[k] = 0.0
+                    ll[row + k] = 0.0
                     if update:
                         for u in range(2):
                             mu_new[i, k, u] = mu_init[i, k, u]
@@ -72,7 +76,7 @@ def _landmark_ekfs(poses, z, mu, S, known, R, mu_init, S_init, loglik, mu_new, S
                 nu1 = wrap(z[k, 1] - (math.atan2(dy, dx) - x2))
                 det = a * c - b * b
                 maha = (c * nu0 * nu0 - 2.0 * b * nu0 * nu1 + a * nu1 * nu1) / det
-                ll[k] = -0.5 * (maha + math.log(det)) - LOG_2PI
+                ll[row + k] = -0.5 * (maha + math.log(det)) - LOG_2PI
                 if not update:
                     continue
                 # K = (HS)^T S_z^-1, with S_z^-1 = [[c, -b], [-b, a]] / det
@@ -89,7 +93,7 @@ def _landmark_ekfs(poses, z, mu, S, known, R, mu_init, S_init, loglik, mu_new, S
                 S_new[i, k, 0, 1] = s01_new
                 S_new[i, k, 1, 0] = s01_new
                 S_new[i, k, 1, 1] = s11 - (k10 * p01 + k11 * p11)
-            loglik[h, i] = pairwise_sum(ll, 0, j)
+            loglik[h, i] = pairwise_sum(ll, row, j)
 
 
 def _f64(a):
@@ -115,7 +119,7 @@ def measurement_loglik(poses, z, mu, S, known, observation_cov):
     m = poses.shape[-2]
     out = np.empty(lead + (m,))
     none2, none4 = np.empty((0, 0, 2)), np.empty((0, 0, 2, 2))
-    _landmark_ekfs(poses.reshape((-1, m, 3)), _f64(z), _f64(mu), _f64(S),
+    _landmark_ekfs(poses.size // 3 * len(z), poses.reshape((-1, m, 3)), _f64(z), _f64(mu), _f64(S),
                    np.ascontiguousarray(known, dtype=np.bool_), _f64(observation_cov),
                    none2, none4, out.reshape((-1, m)), none2, none4)
     return out
@@ -144,6 +148,6 @@ def ekf_update(poses, z, mu, S, known, observation_cov):
         S_init = _f64(G @ observation_cov @ np.swapaxes(G, -1, -2))
     loglik = np.empty((1, known.shape[0]))
     mu_new, S_new = np.empty_like(mu), np.empty_like(S)
-    _landmark_ekfs(poses[None], z, mu, S, known, _f64(observation_cov), mu_init, S_init,
+    _landmark_ekfs(known.size, poses[None], z, mu, S, known, _f64(observation_cov), mu_init, S_init,
                    loglik, mu_new, S_new)
     return loglik[0], mu_new, S_new

@@ -20,8 +20,8 @@ import weakref
 import numpy as np
 
 PAGE = 16  # slots per page: a page is 16 x 49 bytes
+# writeable although empty: a read-only array would compile a second form of the page kernels
 _NO_PAGES = np.zeros(0, dtype=np.int64)
-_NO_PAGES.flags.writeable = False
 
 
 class PagePool:

@@ -19,9 +19,10 @@ Landmark state is read and written through these accessors (stable; stages and m
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 
-from .compiled import kernel
+from .compiled import kernel, threaded_kernel
 from .pages import PAGE, PagePool, pages_for
 from .resampling import normalized_weights
 
@@ -113,7 +114,7 @@ class ParticleSet:
         mu, S = np.empty((m, j, 2)), np.empty((m, j, 2, 2))
         known = np.empty((m, j), dtype=bool)
         pool = self.pool
-        _gather(self.page_table, slots, pool.means, pool.covs, pool.known, mu, S, known)
+        _gather(slots.size, self.page_table, slots, pool.means, pool.covs, pool.known, mu, S, known)
         return mu, S, known
 
     def gather_pairs(self, rows, slots):
@@ -145,8 +146,10 @@ class ParticleSet:
             mu = np.ascontiguousarray(mu, dtype=np.float64).reshape(-1, 2)
             S = np.ascontiguousarray(S, dtype=np.float64).reshape(-1, 2, 2)
             value = True
-        _write_pages(rows, slots, self.page_table, self._owned, pool.means, pool.covs,
-                     pool.known, new, mu, S, value)
+        source, target = np.empty_like(rows), np.empty_like(rows)
+        _plan_pages(rows, slots, self.page_table, self._owned, new, source, target)
+        _copy_and_write(rows.size, slots, source, target, pool.means, pool.covs, pool.known,
+                        mu, S, value)
 
     def scatter(self, rows, slots, mu, S) -> None:
         """Write landmarks: slot ``slots[i]`` of particle ``rows[i]`` gets mean ``mu[i]`` (2,)
@@ -236,7 +239,10 @@ def distinct_count(labels):
     alive: ``count_nonzero(bincount(labels))`` in one pass)."""
     if labels.shape[0] == 0:
         return 0
-    seen = np.zeros(labels.max() + 1, np.bool_)
+    top = labels[0]
+    for v in labels:
+        top = max(top, v)
+    seen = np.zeros(top + 1, np.bool_)
     n = 0
     for v in labels:
         if not seen[v]:
@@ -245,10 +251,10 @@ def distinct_count(labels):
     return n
 
 
-@kernel
+@threaded_kernel
 def _gather(page_table, slots, means, covs, known, mu, S, kn):
     m, j = slots.shape
-    for i in range(m):
+    for i in numba.prange(m):
         for k in range(j):
             pg = page_table[i, slots[i, k] // PAGE]
             off = slots[i, k] % PAGE
@@ -275,22 +281,38 @@ def _count_shared(rows, slots, owned):
 
 
 @kernel
-def _write_pages(rows, slots, page_table, owned, means, covs, known, new, mu, S, value):
+def _plan_pages(rows, slots, page_table, owned, new, source, target):
+    # in pair order, the first write to a shared (row, page) takes the next new page: the pair
+    # records the page it copies from (source, -1 if none) and the page it writes (target)
     used = 0
     for i in range(rows.shape[0]):
-        r, g, off = rows[i], slots[i] // PAGE, slots[i] % PAGE
-        if not owned[r, g]:  # copy the shared page into one of the new ones
-            old, pg = page_table[r, g], new[used]
+        r, g = rows[i], slots[i] // PAGE
+        source[i] = -1
+        if not owned[r, g]:
+            source[i] = page_table[r, g]
+            page_table[r, g] = new[used]
+            owned[r, g] = True
             used += 1
+        target[i] = page_table[r, g]
+
+
+@threaded_kernel
+def _copy_and_write(slots, source, target, means, covs, known, mu, S, value):
+    # every copy before any write: two pairs of one particle and page share the target page
+    # that the first of them copies into. Within each loop the pairs are independent (the new
+    # pages are distinct, so are the written (page, offset) pairs)
+    n = slots.shape[0]
+    for i in numba.prange(n):
+        old, pg = source[i], target[i]
+        if old >= 0:
             for o in range(PAGE):
                 means[pg, o, 0], means[pg, o, 1] = means[old, o, 0], means[old, o, 1]
                 for u in range(2):
                     for v in range(2):
                         covs[pg, o, u, v] = covs[old, o, u, v]
                 known[pg, o] = known[old, o]
-            page_table[r, g] = pg
-            owned[r, g] = True
-        pg = page_table[r, g]
+    for i in numba.prange(n):
+        pg, off = target[i], slots[i] % PAGE
         if value:
             means[pg, off, 0], means[pg, off, 1] = mu[i, 0], mu[i, 1]
             for u in range(2):

@@ -40,7 +40,7 @@ import math
 
 import numpy as np
 
-from .compiled import kernel, log_sum_exp, pairwise_sum
+from .compiled import FIRST, kernel, log_sum_exp, pairwise_sum
 from .errors import ConfigError
 
 __all__ = [
@@ -105,7 +105,7 @@ def _normalized(lw):
     w = np.empty(m)
     for i in range(m):
         w[i] = math.exp(lw[i] - top)
-    total = pairwise_sum(w, 0, m)
+    total = pairwise_sum(w, FIRST, m)
     for i in range(m):
         w[i] = w[i] / total
     return w

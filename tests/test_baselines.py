@@ -327,3 +327,30 @@ def test_smoothing_cannot_run_online():
 
     with pytest.raises(ConfigError, match="step by step"):
         online_estimator({"kind": "smoothing"}, np.zeros(3), np.eye(2), np.eye(2))
+
+
+
+# found by test_readings' hypothesis search: one landmark seen once from tens of kilometres;
+# gtsam fails when it forms the marginals (first) or only when one is read (second)
+INDETERMINATE = [
+    dict(control_t=[1.1], control_dt=[0.1], odometry=[[0.98678951, 0.06404227]],
+         obs_range=[36514.58531224], obs_bearing=[0.67001234], obs_id=[0],
+         initial_pose=[0.94708096, -0.70373524, -1.26542147]),
+    dict(control_t=[2.0], control_dt=[1.0], odometry=[[1.12178904, -0.02711194]],
+         obs_range=[29227.84932648], obs_bearing=[1.71469844], obs_id=[3],
+         initial_pose=[-0.92874361, -1.05282746, 0.23593194]),
+]
+
+
+@pytest.mark.parametrize("case", INDETERMINATE, ids=["marginals", "one marginal"])
+def test_smoothing_keeps_its_estimate_when_gtsam_finds_the_graph_indeterminate(case):
+    """The estimate stands, the covariances are NaN and extras say why."""
+    arrays = {k: np.asarray(v, dtype=np.int64 if k == "obs_id" else float)
+              for k, v in case.items()}
+    ep = Episode(**arrays, obs_step=np.array([0]), truth_pose=np.zeros((1, 3)),
+                 odometry_cov=np.diag([0.05, 0.01]), observation_cov=np.diag([0.1, 0.01]))
+    r = run_variant(ep, {"kind": "smoothing"}, seed=0)
+    assert r.extras["covariances"].startswith("failed")
+    assert np.all(np.isfinite(r.pose_mean)) and np.all(np.isfinite(r.landmark_mean))
+    assert np.all(np.isnan(r.pose_cov)) and np.all(np.isnan(r.landmark_cov))
+    assert evaluate(r, ep)["nees_pose_mean"] is None

@@ -156,7 +156,14 @@ def test_every_variant_runs_or_raises_the_project_error(data, variant, particles
     except HybridSlamError:
         return
     assert report.observations_dropped + episode.n_observations == raw["obs_range"].shape[0]
+    # covariances are undefined (NaN) only where the estimator says so: the smoothing
+    # reference when gtsam finds the graph indeterminate (its estimate stands)
+    undefined = str(result.extras.get("covariances", "")).startswith("failed")
     for name in ("pose_mean", "pose_cov", "landmark_mean", "landmark_cov"):
-        assert np.all(np.isfinite(getattr(result, name))), name
+        values = getattr(result, name)
+        if undefined and name.endswith("_cov"):
+            assert np.all(np.isnan(values)), name
+        else:
+            assert np.all(np.isfinite(values)), name
     assert result.pose_mean.shape == (episode.n_steps, 3)
     assert _finite_metrics(metrics), metrics

@@ -6,12 +6,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.stats import wilcoxon
+from test_report import _write
 
 from testbed.app.report.equal_compute import main, partners
 from testbed.app.report.runs import load_runs
 from testbed.app.report.tables import build_groups
-
-from test_report import _write
 
 RNG = np.random.default_rng(3)
 TRUTH = {v: RNG.uniform(2, 6, size=(6, 2)) for v in

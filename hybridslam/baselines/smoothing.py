@@ -250,14 +250,18 @@ def run_smoothing(episode, spec, seed: int = 0):
     if cov_mode == "marginals":
         try:
             marginals = gtsam.Marginals(graph, result)
+            key_cov = np.array([marginals.marginalCovariance(X(i))
+                                for i in range(len(key_step))])
+            lm_cov = np.array([marginals.marginalCovariance(L(n)) for n in range(n_lm)])
         except RuntimeError:
-            # gtsam's Cholesky reports a nearly singular system as indeterminate: the estimate
-            # stands, its covariances are left undefined (NaN) rather than failing the run
+            # gtsam's Cholesky reports a nearly singular system as indeterminate (when the
+            # marginals are formed or only when one is read, e.g. a landmark seen once from
+            # kilometres away): the estimate stands, its covariances are left undefined (NaN)
+            # rather than failing the run
+            marginals = None
             cov_source = "failed: gtsam Marginals found the system indeterminate"
     if marginals is not None:
-        key_cov = np.array([marginals.marginalCovariance(X(i)) for i in range(len(key_step))])
         key_cov = _rot3(keys[:, 2]) @ key_cov @ np.swapaxes(_rot3(keys[:, 2]), 1, 2)
-        lm_cov = np.array([marginals.marginalCovariance(L(n)) for n in range(n_lm)])
         # the motion covariance was grown along the dead-reckoned path: turn it onto the
         # optimised one, and transport the keyframe's covariance along the steps since it
         turn = _rot3(keys[owner, 2] - dr_all[key_step[owner] + 1, 2])

@@ -15,10 +15,11 @@ step k ``cov_scale[k] * odometry_cov``: its noise is scaled by ``sqrt(cov_scale[
 
 import math
 
+import numba
 import numpy as np
 
 from ..angles import wrap, wrap_angle
-from ..compiled import kernel, matmul_bt_into, matmul_into
+from ..compiled import kernel, matmul_bt_into, matmul_into, threaded_kernel
 
 
 def unicycle_step(poses, v, omega, dt):
@@ -43,7 +44,7 @@ def unicycle_step(poses, v, omega, dt):
     return out
 
 
-@kernel
+@threaded_kernel
 def _block_path(poses, odometry, dt, noise, noise_std, step_scale, out):
     # per particle, the running sums of numpy's cumsum along the block (same additions); the
     # error of step k is noise[k] * noise_std (* step_scale[k] where given), the products the
@@ -51,7 +52,7 @@ def _block_path(poses, odometry, dt, noise, noise_std, step_scale, out):
     b, m = out.shape[0], out.shape[1]
     noisy = noise.shape[0] > 0
     scaled = step_scale.shape[0] > 0
-    for i in range(m):
+    for i in numba.prange(m):
         sum_theta = 0.0
         sum_x = 0.0
         sum_y = 0.0
@@ -107,7 +108,8 @@ def propagate_block(poses, odometry, dt, noise=None):
 
 def _path(poses, odometry, dt, noise, noise_std, step_scale):
     out = np.empty((odometry.shape[0], poses.shape[0], 3))
-    _block_path(poses, odometry, dt, noise, noise_std, step_scale, out)
+    _block_path(out.shape[0] * out.shape[1], poses, odometry, dt, noise, noise_std, step_scale,
+                out)
     return out
 
 

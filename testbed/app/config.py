@@ -188,6 +188,8 @@ class AppConfig:
     resume : in a sweep, skip the jobs whose folder holds a finished run
         (:mod:`testbed.app.rundir`)
     progress : show a progress bar on stderr; None: only when stderr is a terminal
+    compile_ahead : on a fresh install, compile the filter's kernels in a second process while
+        the physics runs (:mod:`hybridslam.warmup`); nothing starts once they are cached
     plots : a mapping (``figures``: write ``map.png`` and ``errors.png``; ``animation``: write
         ``animation.gif``/``.mp4``, with the options of
         :class:`testbed.app.animation.AnimationOptions`), or a bool: ``false`` none of them,
@@ -210,6 +212,7 @@ class AppConfig:
     overwrite: bool = False
     resume: bool = False
     progress: bool | None = None
+    compile_ahead: bool = True
     # Any, so that plots=false (tests, sweeps) and plots.animation=true both override it
     plots: Any = field(default_factory=_plots_default)
     record: RecordSchema = field(default_factory=lambda: RecordSchema())
@@ -247,6 +250,7 @@ class Settings:
     estimator_noise: EstimatorNoise
     progress: bool | None
     plots: bool
+    compile_ahead: bool
     record_weights: bool
     animation: Any = None  # AnimationOptions, or None: no animation
     record_rerun: bool = False
@@ -376,6 +380,7 @@ def _build_settings(cfg, overrides: list) -> Settings:
         estimator_noise=EstimatorNoise(assumed.filter_inflation, assumed.min_std, odo_cfg,
                                        obs_cfg),
         progress=cfg.progress,
+        compile_ahead=cfg.compile_ahead,
         plots=_plots(cfg.plots)[0],
         record_weights=_record_weights(cfg, filter_config),
         animation=_plots(cfg.plots, filter_config, check_variant=True)[1],

@@ -31,6 +31,7 @@ from hybridslam.errors import HybridSlamError
 from hybridslam.evaluation import evaluate
 from hybridslam.result import RunResult
 from hybridslam.variants import run_variant
+from hybridslam.warmup import CompileAhead
 
 from . import evidence, outputs, viz
 from . import reference as posterior_reference
@@ -170,7 +171,16 @@ def _run(s: Settings, ev, out: Path, folder: RunFolder, t_start: float) -> dict:
     # the snapshots of the animation / Rerun recording: a closed loop filters while it
     # simulates, so its collector exists first (a source that does not filter ignores it)
     snap = viz.snapshot_collector(s) if s.mode == "simulate" else None
-    src = SOURCES[s.mode](s, [snap] if snap else [], ev)
+    # a fresh install's kernels compile on the other core while the physics runs (open loop:
+    # a closed loop filters as it simulates)
+    ahead = CompileAhead(s.variant, enabled=s.compile_ahead and s.mode == "simulate"
+                         and s.sim.steer_by != "estimate")
+    try:
+        src = SOURCES[s.mode](s, [snap] if snap else [], ev)
+    except BaseException:
+        ahead.stop()
+        raise
+    ahead.wait()
     cache_info = src.cache or CacheInfo("not-simulated")
     episode, result = src.episode, src.result
     if not folder.started:  # a recording was loaded: check it fits before filtering

@@ -53,7 +53,8 @@ def markdown(status: JobStatus, groups, rows_by_group, figures) -> str:
              "mean ± 95 % t margin over episodes (a variant's filter seeds averaged within each "
              "episode first; fs sd: their pooled spread); % = (baseline - variant) / baseline "
              "* 100; p = paired two-sided Wilcoxon over episodes; pairs on episode_sha256 "
-             "only (closed loop: on episode_key, the set-up); NEES band: share of steps in the 95 % chi-square(3) band", ""]
+             "only (closed loop: on episode_key, the set-up); NEES band: share of steps in the "
+             "95 % chi-square(3) band", ""]
     for g in groups:
         rows = rows_by_group[g.name]
         baseline = rows[0]["baseline"] if rows else ""

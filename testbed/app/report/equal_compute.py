@@ -73,7 +73,7 @@ def comparisons(g: Group, target: str | None = None) -> tuple[list[dict], list[d
     tgt = target if target in g.runs else None
     for method in (lab for lab in g.order if lab in SHORT):
         pair = partners(g, method)
-        for fs, partner in pair.items():
+        for partner in pair.values():
             episodes = sorted(set(g.runs[method]) & set(g.runs[partner]))
             for metric, name in METRICS.items():
                 if not episodes or not all(math.isfinite(_value(r, metric))

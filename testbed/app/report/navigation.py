@@ -8,9 +8,10 @@ success radius when claimed) and claimed out of all goals, the runs with a conta
 in contact, the replans, what planning adds to a run (``planning / (run - planning)``, mean and
 worst run) and the median true distance to a goal when it was claimed.
 
-**Predictors** (:func:`predictor_table`): for every navigation outcome (goal share, collisions, time in contact, minimum clearance, path
-length ratio) and every candidate predictor (pose RMSE, landmark RMSE, median NEES), the
-Spearman rank correlation over the runs, and the same *within* each condition (one forest and
+**Predictors** (:func:`predictor_table`): for every navigation outcome (goal share, collisions,
+time in contact, minimum clearance, path length ratio) and every candidate predictor (pose
+RMSE, landmark RMSE, median NEES), the Spearman rank correlation over the runs, and the same
+*within* each condition (one forest and
 noise seed, every estimator driving it): the mean over conditions of Kendall's tau between the
 estimators' predictor and their outcome, with a sign test of how many conditions agree. The
 within-condition number answers the question on equal terms: on the same forest, does the more
@@ -52,8 +53,8 @@ def _value(m: dict, key: str) -> float:
 
 def _condition(run) -> str:
     """The run's condition: its overrides without the variant (and filter seed)."""
-    keep = sorted(o for o in run.overrides if not o.split("=", 1)[0].lstrip("+") in
-                  ("variant", "filter_seed"))
+    keep = sorted(o for o in run.overrides
+                  if o.split("=", 1)[0].lstrip("+") not in ("variant", "filter_seed"))
     return " ".join(keep) or str(run.metrics.get("condition_key"))
 
 

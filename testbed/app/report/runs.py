@@ -138,8 +138,9 @@ class JobStatus:
                      for sweep, n, o in self.failed]
             items += [f"#{n} missing ({' '.join(o)})" for _, n, o in self.missing]
             if limit is not None and len(items) > limit:
-                items = items[:limit] + [f"... and {len(items) - limit} more (hybridslam-report's summary.md "
-                                         "names them all)"]
+                more = len(items) - limit
+                items = items[:limit] + [f"... and {more} more (hybridslam-report's "
+                                         "summary.md names them all)"]
             text = (f"jobs: INCOMPLETE: {bad} of {self.expected} jobs failed or missing: "
                     + "; ".join(items))
         if self.unchecked:

@@ -2,7 +2,8 @@
 
 - **Groups.** Runs are pooled only within one *condition* (``condition_key``: world, robot,
   sensor, noise, sim, controller and simulator version; runs without one, e.g. recorded data,
-  by world name, which names the recording; ``dataset.*`` overrides never enter a label). Runs of different worlds or noise are never pooled.
+  by world name, which names the recording; ``dataset.*`` overrides never enter a label). Runs
+  of different worlds or noise are never pooled.
 - **Labels.** A run's label is its variant plus the job overrides that vary across the runs
   read, other than ``variant``, ``seed``, ``filter_seed`` and the condition's own keys (e.g.
   ``ga_pso_fastslam generations=5``); runs without Hydra overrides add ``@M`` where a variant
@@ -11,8 +12,8 @@
   same data exactly when it agrees. In closed loop (``steer_by: estimate``) the estimator
   makes its own episode, so no two estimators share data; there runs pair on ``episode_key``,
   the config that set the episode up (world, seed, noise, sim, task, planner, ...: everything
-  but the estimator), and never with open-loop runs. A label's runs on one episode (its filter seeds) are
-  averaged first; their spread is the filter's Monte Carlo error, reported as the pooled
+  but the estimator), and never with open-loop runs. A label's runs on one episode (its filter
+  seeds) are averaged first; their spread is the filter's Monte Carlo error, reported as the pooled
   within-episode standard deviation ``sqrt(mean_e s_e^2)``. The comparison uses the episodes
   the baseline and every paired label share; a label that shares no episode with the baseline
   is reported unpaired.

@@ -1,0 +1,73 @@
+"""Threaded kernels: FastSLAM 1.0 filter wall time per control step with numba's threads at
+1 and at the machine's count, interleaved in one process (issue 13, target 2: M = 10 000 on
+the webmap under 1 ms per step).
+
+    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_threads.py \\
+        --particles 10000 --rounds 3
+
+Each round runs every thread count once in turn; the table gives every round and the best.
+The runs of one seed must agree bit for bit whatever the thread count: the script checks the
+pose track and the map and fails loudly if not. BLAS stays on one thread (the environment
+above): its products are outside the threaded kernels.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numba
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+
+from bench_filters import episodes  # noqa: E402
+
+from hybridslam.config import FilterConfig  # noqa: E402
+from hybridslam.runner import run_filter  # noqa: E402
+
+FIELDS = ("pose_mean", "pose_cov", "neff", "ancestors", "landmark_mean", "landmark_cov")
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--particles", type=int, nargs="+", default=[10000])
+    ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--proposal", default="fastslam1")
+    args = ap.parse_args(argv)
+    ep = episodes(quick=True)[35]
+    top = numba.config.NUMBA_NUM_THREADS
+    counts = sorted({1, top})
+    print(f"webmap, {ep.n_steps} steps, {args.proposal}, threads {counts} "
+          f"(numba layer after the first threaded call)")
+    # compile (or load) both forms before timing
+    for t in counts:
+        numba.set_num_threads(t)
+        run_filter(ep.window(0, 300), FilterConfig(proposal=args.proposal, particles=1000))
+    print(f"threading layer: {numba.threading_layer() if top > 1 else 'none (one thread)'}")
+    print("| M | threads | us / step, every round | best |")
+    print("|---|---|---|---|")
+    for m in args.particles:
+        times = {t: [] for t in counts}
+        first = {}
+        for _ in range(args.rounds):
+            for t in counts:
+                numba.set_num_threads(t)
+                res = run_filter(ep, FilterConfig(proposal=args.proposal, particles=m), seed=0)
+                times[t].append(1e6 * res.filter_wall_s / ep.n_steps)
+                ref = first.setdefault("run", res)
+                for f in FIELDS:
+                    if not np.array_equal(getattr(ref, f), getattr(res, f)):
+                        raise SystemExit(f"bench_threads: {f} differs between thread counts "
+                                         f"at M = {m}: the threaded kernels are not exact")
+        for t in counts:
+            row = ", ".join(f"{x:.0f}" for x in times[t])
+            print(f"| {m} | {t} | {row} | **{min(times[t]):.0f}** |")
+    print("results identical across thread counts: yes")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
