@@ -4,6 +4,10 @@ the webmap under 1 ms per step).
 
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_threads.py \\
         --particles 10000 --rounds 3
+    # a recorded episode (e.g. a default run's episode.npz) through named variants at their
+    # own particle count: physics episodes have long blocks, which reach the threshold at M = 100
+    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_threads.py \\
+        --episode outputs/DATE/TIME/episode.npz --variants fastslam1 ga_pso_fastslam --rounds 2
 
 Each round runs every thread count once in turn; the table gives every round and the best.
 The runs of one seed must agree bit for bit whatever the thread count: the script checks the
@@ -26,7 +30,10 @@ sys.path.insert(0, str(HERE))
 from bench_filters import episodes  # noqa: E402
 
 from hybridslam.config import FilterConfig  # noqa: E402
+from hybridslam.episode import load_episode  # noqa: E402
+from hybridslam.estimators import run_variant  # noqa: E402
 from hybridslam.runner import run_filter  # noqa: E402
+from testbed.app.config import variant_spec  # noqa: E402
 
 FIELDS = ("pose_mean", "pose_cov", "neff", "ancestors", "landmark_mean", "landmark_cov")
 
@@ -36,7 +43,11 @@ def main(argv=None) -> int:
     ap.add_argument("--particles", type=int, nargs="+", default=[10000])
     ap.add_argument("--rounds", type=int, default=3)
     ap.add_argument("--proposal", default="fastslam1")
+    ap.add_argument("--episode", help="an episode file: time --variants on it instead")
+    ap.add_argument("--variants", nargs="+", default=["fastslam1", "ga_pso_fastslam"])
     args = ap.parse_args(argv)
+    if args.episode:
+        return recorded(load_episode(args.episode), args.variants, args.rounds)
     ep = episodes(quick=True)[35]
     top = numba.config.NUMBA_NUM_THREADS
     counts = sorted({1, top})
@@ -65,6 +76,33 @@ def main(argv=None) -> int:
         for t in counts:
             row = ", ".join(f"{x:.0f}" for x in times[t])
             print(f"| {m} | {t} | {row} | **{min(times[t]):.0f}** |")
+    print("results identical across thread counts: yes")
+    return 0
+
+
+def recorded(ep, variants, rounds) -> int:
+    top = numba.config.NUMBA_NUM_THREADS
+    counts = sorted({1, top})
+    print(f"{ep.n_steps} steps, {ep.n_observations} observations, threads {counts}")
+    print("| variant | M | threads | filter wall [s], every round | best |")
+    print("|---|---|---|---|---|")
+    for name in variants:
+        spec = variant_spec(name)
+        for t in counts:  # compile (or load) both forms before timing
+            numba.set_num_threads(t)
+            run_variant(ep.window(0, min(ep.n_steps, 2000)), spec, 0)
+        times, first = {t: [] for t in counts}, None
+        for _ in range(rounds):
+            for t in counts:
+                numba.set_num_threads(t)
+                res = run_variant(ep, spec, 0)
+                times[t].append(res.filter_wall_s)
+                first = first or res
+                if not all(np.array_equal(getattr(first, f), getattr(res, f)) for f in FIELDS):
+                    raise SystemExit(f"bench_threads: {name} differs between thread counts")
+        for t in counts:
+            row = ", ".join(f"{x:.2f}" for x in times[t])
+            print(f"| {name} | {spec.get('particles')} | {t} | {row} | **{min(times[t]):.2f}** |")
     print("results identical across thread counts: yes")
     return 0
 
