@@ -39,8 +39,9 @@ def kernel(fn):
 
 
 # Below this many independent iterations (particles x steps, say) a threaded call costs more in
-# waking the threads than it saves: small filters keep the serial form (M = 100 on the webmap:
-# 900 per block of 9 steps, 100-200 per epoch).
+# waking the threads than it saves: small filters keep the serial form (M = 100 on the kinematic
+# webmap: 900 per block of 9 steps). A physics episode's blocks of ~60 steps reach it at M = 100,
+# where two threads are within the noise to 15 % faster (docs/benchmarks.md, fifth pass).
 PARALLEL_WORK = 4096
 
 
