@@ -42,7 +42,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, fields
 
 import numpy as np
-from scipy.stats import chi2
 
 from .checks import check_bool, check_int, check_keys, check_number, set_fields
 from .errors import ConfigError
@@ -108,10 +107,14 @@ class AssociationOptions:
 
     @property
     def gate_d2(self) -> float:
+        from scipy.stats import chi2  # imported where used: scipy.stats costs ~1 s at start-up
+
         return float(chi2.ppf(self.gate_probability, 2))
 
     @property
     def new_landmark_d2(self) -> float:
+        from scipy.stats import chi2
+
         return float(chi2.ppf(self.new_landmark_probability, 2))
 
 

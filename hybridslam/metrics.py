@@ -15,8 +15,6 @@ Nothing here changes its inputs. Inputs of the wrong shape raise
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
-from scipy.stats import chi2
 
 from .angles import wrap_angle
 from .errors import ConfigError
@@ -180,6 +178,9 @@ def landmark_rmse_assigned(est_xy, true_xy, gate: float) -> dict:
     dict with ``rmse`` [m] (NaN when nothing matches), ``n_matched``, ``n_estimated``, ``n_true``
     and ``pairs`` : (n_matched, 2) int64 rows ``[est index, true index]``, by est index.
     """
+    # imported where used: scipy.optimize costs about a second of every run's start-up
+    from scipy.optimize import linear_sum_assignment
+
     est = _points("est_xy", est_xy)
     true = _points("true_xy", true_xy)
     gate = float(gate)
@@ -398,6 +399,8 @@ def nees_band(dof: int, runs: int, alpha: float = 0.05) -> tuple[float, float]:
         raise ConfigError(f"NEES runs must be a positive integer, got {runs!r}")
     if not 0.0 < alpha < 1.0:
         raise ConfigError(f"NEES band alpha must lie in (0, 1), got {alpha!r}")
+    from scipy.stats import chi2
+
     lo, hi = chi2.ppf([alpha / 2.0, 1.0 - alpha / 2.0], dof * runs) / runs
     return float(lo), float(hi)
 

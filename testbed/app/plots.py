@@ -12,7 +12,6 @@ Files are written through :func:`testbed.app.outputs.write_atomic`.
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import chi2
 
 from hybridslam.metrics import nees_band, pose_nees
 
@@ -47,6 +46,8 @@ def ellipse_points(mean, cov, confidence: float = CONFIDENCE, n: int = 48) -> np
     -------
     (L, n, 2) [m]
     """
+    from scipy.stats import chi2  # imported where used: scipy.stats costs ~1 s at start-up
+
     mean = np.asarray(mean, dtype=float).reshape(-1, 2)
     cov = np.asarray(cov, dtype=float).reshape(-1, 2, 2)
     vals, vecs = np.linalg.eigh(0.5 * (cov + np.swapaxes(cov, 1, 2)))
