@@ -46,11 +46,11 @@ PARALLEL_WORK = 4096
 
 
 class ThreadedKernel:
-    """A kernel whose outer loop (``numba.prange``) runs over independent iterations, compiled
-    twice from one source: serially (``prange`` is ``range`` there) and with numba's parallel
-    loops over ``numba.get_num_threads()`` threads. A call names its ``work`` (the iteration
-    count); the threaded form runs where ``work >= PARALLEL_WORK`` and more than one thread is
-    allowed, and is compiled on first use only (large filters).
+    """A kernel (used as a decorator) whose outer loop (``numba.prange``) runs over independent
+    iterations, compiled twice from one source: serially (``prange`` is ``range`` there) and
+    with numba's parallel loops over ``numba.get_num_threads()`` threads. A call names its
+    ``work`` (the iteration count); the threaded form runs where ``work >= PARALLEL_WORK`` and
+    more than one thread is allowed, and is compiled on first use only (large filters).
 
     Each iteration writes its own outputs and reads only its inputs, so both forms give the same
     bits whatever the thread count (no reduction crosses iterations). The thread count is numba's:
@@ -101,11 +101,6 @@ def forced_threads(on: bool):
         yield
     finally:
         _forced = before
-
-
-def threaded_kernel(fn):
-    """:class:`ThreadedKernel` of ``fn`` (a decorator)."""
-    return ThreadedKernel(fn)
 
 
 @kernel

@@ -15,10 +15,10 @@ import numba
 import numpy as np
 
 from .angles import wrap
-from .compiled import FIRST, kernel, threaded_kernel
+from .compiled import FIRST, ThreadedKernel, kernel
 
 
-@threaded_kernel
+@ThreadedKernel
 def _position_and_trig(poses, w, mean, sin, cos):
     # the sines and cosines of every heading (independent: shared out by set, or by particle
     # where there is one set), then per hypothesis set b the weighted mean position (sums in
@@ -41,7 +41,7 @@ def _position_and_trig(poses, w, mean, sin, cos):
         mean[b, 0], mean[b, 1] = sx, sy
 
 
-@threaded_kernel
+@ThreadedKernel
 def _deviations(poses, w, mean, s, c, dev, dev_w):
     # the circular mean heading of each set, then the deviations (heading wrapped) and the
     # weighted ones, independent per (set, particle)

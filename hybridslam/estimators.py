@@ -82,6 +82,11 @@ def online_estimator(variant, initial_pose, odometry_cov, observation_cov, seed:
     return ONLINE_BASELINES[kind](variant, initial_pose, odometry_cov, observation_cov, where)
 
 
+def estimator_kind(spec: Mapping) -> str:
+    """The estimator a variant mapping names (``kind``; a particle filter when absent)."""
+    return spec.get("kind") or PARTICLE_FILTER
+
+
 def run_variant(episode, spec: Mapping, seed: int = 0, where: str = "variant", progress=None,
                 collect=()):
     """Run the variant a mapping describes over ``episode`` (see :data:`ESTIMATORS`).
@@ -90,7 +95,7 @@ def run_variant(episode, spec: Mapping, seed: int = 0, where: str = "variant", p
     collectors to it (:mod:`hybridslam.collect`).
     """
     spec = dict(spec)
-    kind = spec.get("kind") or PARTICLE_FILTER
+    kind = estimator_kind(spec)
     if kind not in ESTIMATORS:
         raise ConfigError(f"{where}.kind={kind!r} is not one of {', '.join(ESTIMATORS)}")
     if kind == PARTICLE_FILTER:

@@ -28,12 +28,12 @@ import numba
 import numpy as np
 
 from .angles import wrap
-from .compiled import pairwise_sum, threaded_kernel
+from .compiled import ThreadedKernel, pairwise_sum
 from .gaussian import LOG_2PI
 from .models.observation import inverse_observation, inverse_observation_jacobian
 
 
-@threaded_kernel
+@ThreadedKernel
 def _landmark_ekfs(poses, z, mu, S, known, R, mu_init, S_init, loglik, mu_new, S_new):
     """For every hypothesis h, particle i and observation k: the log density of ``z[k]`` from
     ``poses[h, i]`` summed over the known landmarks into ``loglik[h, i]`` and, where ``mu_new``

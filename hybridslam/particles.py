@@ -22,7 +22,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .compiled import kernel, threaded_kernel
+from .compiled import ThreadedKernel, kernel
 from .pages import PAGE, PagePool, pages_for
 from .resampling import normalized_weights
 
@@ -251,7 +251,7 @@ def distinct_count(labels):
     return n
 
 
-@threaded_kernel
+@ThreadedKernel
 def _gather(page_table, slots, means, covs, known, mu, S, kn):
     m, j = slots.shape
     for i in numba.prange(m):
@@ -296,7 +296,7 @@ def _plan_pages(rows, slots, page_table, owned, new, source, target):
         target[i] = page_table[r, g]
 
 
-@threaded_kernel
+@ThreadedKernel
 def _copy_and_write(slots, source, target, means, covs, known, mu, S, value):
     # every copy before any write: two pairs of one particle and page share the target page
     # that the first of them copies into. Within each loop the pairs are independent (the new

@@ -38,8 +38,8 @@ WARM_STEPS = 400
 
 
 def is_particle_filter(spec: Mapping) -> bool:
-    from .estimators import PARTICLE_FILTER
-    return (spec.get("kind") or PARTICLE_FILTER) == PARTICLE_FILTER
+    from .estimators import PARTICLE_FILTER, estimator_kind
+    return estimator_kind(spec) == PARTICLE_FILTER
 
 
 def kernels_cached(spec: Mapping) -> bool:

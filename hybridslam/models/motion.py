@@ -19,7 +19,7 @@ import numba
 import numpy as np
 
 from ..angles import wrap, wrap_angle
-from ..compiled import kernel, matmul_bt_into, matmul_into, threaded_kernel
+from ..compiled import ThreadedKernel, kernel, matmul_bt_into, matmul_into
 
 
 def unicycle_step(poses, v, omega, dt):
@@ -44,7 +44,7 @@ def unicycle_step(poses, v, omega, dt):
     return out
 
 
-@threaded_kernel
+@ThreadedKernel
 def _block_path(poses, odometry, dt, noise, noise_std, step_scale, out):
     # per particle, the running sums of numpy's cumsum along the block (same additions); the
     # error of step k is noise[k] * noise_std (* step_scale[k] where given), the products the
