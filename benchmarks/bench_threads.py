@@ -38,6 +38,23 @@ from testbed.app.config import variant_spec  # noqa: E402
 FIELDS = ("pose_mean", "pose_cov", "neff", "ancestors", "landmark_mean", "landmark_cov")
 
 
+def interleaved(run, counts, rounds: int, what: str) -> dict[int, list[float]]:
+    """``run()`` (a filter result) at every thread count in turn, ``rounds`` times: the filter
+    wall times [s] by thread count. Stops if any result differs from the first."""
+    times, first = {t: [] for t in counts}, None
+    for _ in range(rounds):
+        for t in counts:
+            numba.set_num_threads(t)
+            res = run()
+            times[t].append(res.filter_wall_s)
+            first = first or res
+            for f in FIELDS:
+                if not np.array_equal(getattr(first, f), getattr(res, f)):
+                    raise SystemExit(f"bench_threads: {f} differs between thread counts for "
+                                     f"{what}: the threaded kernels are not exact")
+    return times
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--particles", type=int, nargs="+", default=[10000])
@@ -61,21 +78,13 @@ def main(argv=None) -> int:
     print("| M | threads | us / step, every round | best |")
     print("|---|---|---|---|")
     for m in args.particles:
-        times = {t: [] for t in counts}
-        first = {}
-        for _ in range(args.rounds):
-            for t in counts:
-                numba.set_num_threads(t)
-                res = run_filter(ep, FilterConfig(proposal=args.proposal, particles=m), seed=0)
-                times[t].append(1e6 * res.filter_wall_s / ep.n_steps)
-                ref = first.setdefault("run", res)
-                for f in FIELDS:
-                    if not np.array_equal(getattr(ref, f), getattr(res, f)):
-                        raise SystemExit(f"bench_threads: {f} differs between thread counts "
-                                         f"at M = {m}: the threaded kernels are not exact")
+        cfg = FilterConfig(proposal=args.proposal, particles=m)
+        times = interleaved(lambda cfg=cfg: run_filter(ep, cfg, seed=0), counts, args.rounds,
+                            f"M = {m}")
         for t in counts:
-            row = ", ".join(f"{x:.0f}" for x in times[t])
-            print(f"| {m} | {t} | {row} | **{min(times[t]):.0f}** |")
+            per_step = [1e6 * x / ep.n_steps for x in times[t]]
+            row = ", ".join(f"{x:.0f}" for x in per_step)
+            print(f"| {m} | {t} | {row} | **{min(per_step):.0f}** |")
     print("results identical across thread counts: yes")
     return 0
 
@@ -91,15 +100,7 @@ def recorded(ep, variants, rounds) -> int:
         for t in counts:  # compile (or load) both forms before timing
             numba.set_num_threads(t)
             run_variant(ep.window(0, min(ep.n_steps, 2000)), spec, 0)
-        times, first = {t: [] for t in counts}, None
-        for _ in range(rounds):
-            for t in counts:
-                numba.set_num_threads(t)
-                res = run_variant(ep, spec, 0)
-                times[t].append(res.filter_wall_s)
-                first = first or res
-                if not all(np.array_equal(getattr(first, f), getattr(res, f)) for f in FIELDS):
-                    raise SystemExit(f"bench_threads: {name} differs between thread counts")
+        times = interleaved(lambda spec=spec: run_variant(ep, spec, 0), counts, rounds, name)
         for t in counts:
             row = ", ".join(f"{x:.2f}" for x in times[t])
             print(f"| {name} | {spec.get('particles')} | {t} | {row} | **{min(times[t]):.2f}** |")
