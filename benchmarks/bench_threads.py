@@ -9,6 +9,10 @@ the webmap under 1 ms per step).
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_threads.py \\
         --episode outputs/DATE/TIME/episode.npz --variants fastslam1 ga_pso_fastslam --rounds 2
 
+    # where the time goes at M = 10 000 with two threads (cProfile, per control step)
+    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_threads.py \\
+        --particles 10000 --profile 2
+
 Each round runs every thread count once in turn; the table gives every round and the best.
 The runs of one seed must agree bit for bit whatever the thread count: the script checks the
 pose track and the map and fails loudly if not. BLAS stays on one thread (the environment
@@ -62,7 +66,11 @@ def main(argv=None) -> int:
     ap.add_argument("--proposal", default="fastslam1")
     ap.add_argument("--episode", help="an episode file: time --variants on it instead")
     ap.add_argument("--variants", nargs="+", default=["fastslam1", "ga_pso_fastslam"])
+    ap.add_argument("--profile", type=int, metavar="THREADS",
+                    help="profile one run at this thread count instead of timing rounds")
     args = ap.parse_args(argv)
+    if args.profile:
+        return profile(episodes(quick=True)[35], args.proposal, args.particles[0], args.profile)
     if args.episode:
         return recorded(load_episode(args.episode), args.variants, args.rounds)
     ep = episodes(quick=True)[35]
@@ -86,6 +94,32 @@ def main(argv=None) -> int:
             row = ", ".join(f"{x:.0f}" for x in per_step)
             print(f"| {m} | {t} | {row} | **{min(per_step):.0f}** |")
     print("results identical across thread counts: yes")
+    return 0
+
+
+def profile(ep, proposal: str, m: int, threads: int, top: int = 16) -> int:
+    """cProfile of one run: the functions with the most time of their own, per control step.
+    Compiled kernels show as single entries; what is not a ThreadedKernel runs serially."""
+    import cProfile
+    import pstats
+
+    cfg = FilterConfig(proposal=proposal, particles=m)
+    numba.set_num_threads(threads)
+    run_filter(ep.window(0, 300), cfg)  # compile (or load) first
+    prof = cProfile.Profile()
+    prof.enable()
+    res = run_filter(ep, cfg, seed=0)
+    prof.disable()
+    per_step = 1e6 * res.filter_wall_s / ep.n_steps
+    print(f"webmap, {ep.n_steps} steps, {proposal}, M = {m}, {threads} thread(s): "
+          f"{per_step:.0f} us per step under the profiler")
+    print("| function | calls | own time [us / step] |")
+    print("|---|---|---|")
+    stats = pstats.Stats(prof).stats
+    rows = sorted(stats.items(), key=lambda kv: -kv[1][2])[:top]
+    for (path, line, name), (_, calls, own, _, _) in rows:
+        where = f"{Path(path).name}:{line}({name})" if line else name
+        print(f"| `{where}` | {calls} | {1e6 * own / ep.n_steps:.0f} |")
     return 0
 
 
