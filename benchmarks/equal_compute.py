@@ -8,7 +8,7 @@
 
 Gets the webmap one-loop physics episodes of the tuning seeds through the app's episode cache,
 then times each variant's filter over them in this process with ``time.process_time`` (CPU
-time of this process, one BLAS thread: robust to other jobs sharing the machine, unlike wall
+time of this process, one BLAS and one numba thread: robust to other jobs sharing the machine, unlike wall
 time): each hybrid at its preset particle count, FastSLAM 1.0 / 2.0 at a few counts. Takes the
 median over seeds, interpolates each FastSLAM's time between its counts (piecewise linear in
 log M and log time, made monotone) and prints the M whose time equals each hybrid's, for
@@ -25,7 +25,11 @@ import tempfile
 import time
 from pathlib import Path
 
-for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+# One thread everywhere, numba's included: CPU time is the budget, and numba's threaded kernels
+# (compiled.ThreadedKernel, used from 4096 particle-steps a block) spend about 1.5x the serial
+# CPU time on two threads, which would charge large FastSLAM filters for idle spinning. Sweep
+# jobs on this machine run serial kernels too (joblib gives each cpu_count // n_jobs threads).
+for _var in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS", "NUMBA_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
 
 import numpy as np  # noqa: E402
