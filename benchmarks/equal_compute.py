@@ -3,14 +3,16 @@
     python benchmarks/equal_compute.py                     # tuning seeds 0 1, webmap one loop
     python benchmarks/equal_compute.py --seeds 0 1 2 --counts 50 100 200 500 1000 2000
     python benchmarks/equal_compute.py --hybrids fastslam1_rm fastslam1_rm_is ga_pso_fastslam_rm
+    python benchmarks/equal_compute.py --rounds 3          # least CPU time of 3 interleaved rounds
     python benchmarks/equal_compute.py --hybrids fastslam1_rm ga_pso_fastslam_rm \
         --world world=random world.n_landmarks=300 world.density=0.01   # another world
 
 Gets the webmap one-loop physics episodes of the tuning seeds through the app's episode cache,
 then times each variant's filter over them in this process with ``time.process_time`` (CPU
-time of this process, one BLAS and one numba thread: robust to other jobs sharing the machine, unlike wall
-time): each hybrid at its preset particle count, FastSLAM 1.0 / 2.0 at a few counts. Takes the
-median over seeds, interpolates each FastSLAM's time between its counts (piecewise linear in
+time of this process, one BLAS and one numba thread: robust to other jobs sharing the machine,
+unlike wall time): each hybrid at its preset particle count, FastSLAM 1.0 / 2.0 at a few counts,
+in ``--rounds`` interleaved rounds. Takes each run's least time over the rounds and the median
+over seeds, interpolates each FastSLAM's time between its counts (piecewise linear in
 log M and log time, made monotone) and prints the M whose time equals each hybrid's, for
 ``conf/variant/*_eq_*.yaml``.
 """
@@ -90,7 +92,11 @@ def main(argv=None) -> int:
                    choices=["fastslam1", "fastslam2"], help="the filters given more particles")
     p.add_argument("--world", nargs="*", default=[],
                    help="app overrides of the episode (default: webmap, one loop)")
+    p.add_argument("--rounds", type=int, default=1,
+                   help="interleaved rounds; each run's least CPU time is kept (default 1)")
     args = p.parse_args(argv)
+    if args.rounds < 1:
+        p.error(f"--rounds must be at least 1, got {args.rounds}")
     hybrids = tuple(args.hybrids)
     with tempfile.TemporaryDirectory() as tmp:
         data = [(s, *episode_and_noise(s, Path(tmp), args.world)) for s in args.seeds]
@@ -99,13 +105,24 @@ def main(argv=None) -> int:
     s0, e0, n0 = data[0]
     for v in (*hybrids, *args.fastslams):
         cpu_us_per_step(v, 50, e0, n0, s0)
-    times = {v: float(np.median([cpu_us_per_step(v, None, e, n, s) for s, e, n in data]))
-             for v in hybrids}
-    fits = {v: [float(np.median([cpu_us_per_step(v, m, e, n, s) for s, e, n in data]))
-                for m in args.counts] for v in args.fastslams}
+    # rounds interleave every (variant, count): a slow spell of the machine then hits all of
+    # them alike; the least CPU time of the rounds is the one least inflated by other work
+    cases = [(v, None) for v in hybrids] + [(v, m) for v in args.fastslams for m in args.counts]
+    best = {}
+    for _ in range(args.rounds):
+        for v, m in cases:
+            for s, e, n in data:
+                t = cpu_us_per_step(v, m, e, n, s)
+                best[v, m, s] = min(t, best.get((v, m, s), np.inf))
+
+    def median_over_seeds(v, m):
+        return float(np.median([best[v, m, s] for s, _, _ in data]))
+
+    times = {v: median_over_seeds(v, None) for v in hybrids}
+    fits = {v: [median_over_seeds(v, m) for m in args.counts] for v in args.fastslams}
     where = " ".join(args.world) or "webmap"
-    print(f"filter CPU time per control step [us], median over seeds {args.seeds}, "
-          f"{where}, one loop")
+    print(f"filter CPU time per control step [us], median over seeds {args.seeds} of the "
+          f"least of {args.rounds} round(s), {where}, one loop")
     for v, t in times.items():
         print(f"  {v:<20} M = 100: {t:.0f}")
     counts = {}
@@ -116,6 +133,10 @@ def main(argv=None) -> int:
         for h, t in times.items():
             m = np.exp(np.interp(np.log(t), mono, np.log(args.counts)))
             counts[f"{v}_eq_{SHORT[h]}"] = max(1, int(round(m)))
+            if not mono[0] <= np.log(t) <= mono[-1]:  # np.interp clamps to the end counts
+                print(f"  warning: {h}'s {t:.0f} us lies outside {v}'s times at --counts "
+                      f"{args.counts[0]}..{args.counts[-1]}: {v}_eq_{SHORT[h]} is clamped to "
+                      "an end count; widen --counts")
     print("equal-compute particle counts (conf/variant/*_eq_*.yaml):")
     print(json.dumps(counts, indent=1))
     return 0
