@@ -152,3 +152,23 @@ def test_the_terminal_names_at_most_ten_missing_jobs_and_counts_them_all(tmp_pat
     assert short.startswith("jobs: INCOMPLETE: 25 of 40") and full.startswith(short[:30])
     assert "#9 missing" in short and "#10 missing" not in short and "15 more" in short
     assert all(f"#{n} missing (seed={n})" in full for n in range(25))
+
+
+def test_log_axes_label_plain_numbers_at_1_2_and_5_only():
+    """Figures' log axes (the Pareto plot's cost, the particles study): matplotlib's default
+    labels every minor tick of a short log axis as ``3 x 10^2`` and the labels overlap."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from testbed.app.report.figures import _plain_log_ticks
+
+    fig, ax = plt.subplots()
+    ax.set_xscale("log")
+    _plain_log_ticks(ax.xaxis)
+    major, minor = ax.xaxis.get_major_formatter(), ax.xaxis.get_minor_formatter()
+    plt.close(fig)
+    assert [major(v, 0) for v in (100.0, 1000.0)] == ["100", "1000"]
+    assert [minor(v, 0) for v in (200.0, 300.0, 500.0, 700.0, 2000.0, 5000.0, 0.05)] == \
+        ["200", "", "500", "", "2000", "5000", "0.05"]

@@ -37,6 +37,20 @@ def _plt():
     return plt
 
 
+def _plain_log_ticks(axis) -> None:
+    """Plain numbers on a log axis, with the minor ticks at 2 and 5 labelled: matplotlib's
+    default labels every minor tick of an axis spanning under two decades as ``2 x 10^2``,
+    and they run into each other."""
+    from matplotlib.ticker import FuncFormatter
+
+    def minor(v, _):
+        lead = round(v / 10 ** np.floor(np.log10(v))) if v > 0 else 0
+        return f"{v:g}" if lead in (2, 5) else ""
+
+    axis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+    axis.set_minor_formatter(FuncFormatter(minor))
+
+
 def _slug(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9]+", "_", name).strip("_").lower() or "group"
 
@@ -172,6 +186,7 @@ def fig_study(path, g, rows):
         ax.set_ylabel(f"{metric} (mean ± 95 % t margin)")
         if key == "particles":
             ax.set_xscale("log")
+            _plain_log_ticks(ax.xaxis)
         if metric.startswith("nees"):
             ax.set_yscale("log")
         ax.legend(fontsize=8)
@@ -242,6 +257,7 @@ def fig_pareto(path, g, rows):
         keep = _front(x, y)
         ax.plot(x[keep], y[keep], "r-", lw=1, label="Pareto front")
         ax.set_xscale("log")
+        _plain_log_ticks(ax.xaxis)
         ax.set_xlabel(f"filter {'CPU' if cost.startswith('cpu') else 'wall'} time per control "
                       "step [us]")
         ax.set_ylabel(f"{metric} (mean ± 95 % t margin)")
