@@ -24,7 +24,8 @@ def _sweep(tmp_path, drop_partner_episode=False):
                 continue
             for fs, value in enumerate(values):
                 _write(tmp_path / "runs", v, seed, float(value), filter_seed=fs,
-                       rmse_pose_ref_m=float(value) / 2, filter_cpu_us_per_step=100.0 + fs,
+                       rmse_pose_ref_m=float(value) / 2,
+                       filter_cpu_us_per_step=100.0 + fs + 10.0 * (v == "fastslam2_eq_rm"),
                        ancestors_final=2.0, nees_pose_median=4.0 + fs)
     return tmp_path / "runs"
 
@@ -50,6 +51,8 @@ def test_each_method_meets_its_partners_on_shared_episodes(tmp_path, capsys):
     fs2_row = next(line for line in out.splitlines() if "| reference |" in line
                    and "fastslam2_eq_rm" in line)
     assert fs2_row.split("|")[3].strip() == "6"
+    # the partner's CPU time as a multiple of the method's: 110.5 against 100.5 us
+    assert cells[9] == "1.00" and fs2_row.split("|")[9].strip() == f"{110.5 / 100.5:.2f}"
     # the cost table: the target first, the ratio of truth means to it
     cost = next(line for line in out.splitlines() if line.startswith("| fastslam1_rm | 12 |"))
     ratio = TRUTH["fastslam1_rm"].mean() / TRUTH["smoothing"].mean()
@@ -67,3 +70,13 @@ def test_without_partners_it_says_so(tmp_path, capsys):
 def test_a_missing_folder_is_exit_2(tmp_path, capsys):
     assert main([str(tmp_path / "nothing")]) == 2
     assert "nothing" in capsys.readouterr().err
+
+
+def test_one_shared_episode_gives_a_whole_row_without_a_test(tmp_path, capsys):
+    for v in ("fastslam1_rm", "fastslam1_eq_rm"):
+        _write(tmp_path / "runs", v, 0, 2.0 if v == "fastslam1_rm" else 1.5,
+               filter_cpu_us_per_step=80.0 if v == "fastslam1_rm" else 60.0)
+    assert main([str(tmp_path / "runs")]) == 0
+    row = next(line for line in capsys.readouterr().out.splitlines() if "| truth |" in line)
+    assert [c.strip() for c in row.split("|")[1:-1]] == [
+        "fastslam1_rm", "truth", "1", "2.00", "1.50", "fastslam1_eq_rm", "0/1", "n/a", "0.75"]

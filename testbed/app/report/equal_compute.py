@@ -13,7 +13,9 @@ partner share.
 
 For each method and metric (truth pose RMSE, the pose and landmark distances to the posterior
 reference where the runs have them) the table gives the method's mean with its 95 % t margin,
-each partner's, and the paired two-sided Wilcoxon p of partner against method; a second table
+each partner's, the paired two-sided Wilcoxon p of partner against method and the partner's
+filter CPU time as a multiple of the method's in these runs (above 1: the partner got more
+time than the method, and the row errs in its favour); a second table
 gives what each got: particles, filter CPU time per step, median NEES (median over runs of the
 runs' medians), final surviving ancestors. With ``--target LABEL`` (e.g. the smoothing optimum
 on recorded data) every row also gives the ratio of its truth RMSE mean to the target's.
@@ -67,6 +69,11 @@ def _median(runs, key) -> float:
     return float(np.median(vals)) if vals else math.nan
 
 
+def _cpu(g: Group, label: str) -> float:
+    """The label's mean filter CPU time per control step [us] (NaN where a run lacks it)."""
+    return float(np.mean([_value(r, "filter_cpu_us_per_step") for r in _runs(g, label)]))
+
+
 def comparisons(g: Group, target: str | None = None) -> tuple[list[dict], list[dict]]:
     """(one row per method, metric and partner; one row per label: what it got)."""
     rows, costs, seen = [], [], []
@@ -84,7 +91,8 @@ def comparisons(g: Group, target: str | None = None) -> tuple[list[dict], list[d
                 rows.append({"group": g.name, "method": method, "partner": partner,
                              "metric": name, "n": len(episodes),
                              "method_mean": mean_margin(a), "partner_mean": mean_margin(b),
-                             "better_on": int(np.sum(a < b)), "p": paired_wilcoxon(b, a)})
+                             "better_on": int(np.sum(a < b)), "p": paired_wilcoxon(b, a),
+                             "cpu_ratio": _cpu(g, partner) / _cpu(g, method)})
         if pair:
             seen += [lab for lab in (method, *pair.values()) if lab not in seen]
     def truth(lab):
@@ -95,8 +103,7 @@ def comparisons(g: Group, target: str | None = None) -> tuple[list[dict], list[d
         runs = _runs(g, lab)
         costs.append({"group": g.name, "label": lab, "runs": len(runs),
                       "particles": _median(runs, "particles"),
-                      "cpu_us": float(np.mean([_value(r, "filter_cpu_us_per_step")
-                                               for r in runs])),
+                      "cpu_us": _cpu(g, lab),
                       "nees_median": _median(runs, "nees_pose_median"),
                       "ancestors": float(np.mean([_value(r, "ancestors_final") for r in runs])),
                       "truth": truth(lab),
@@ -115,12 +122,13 @@ def markdown(groups, target=None) -> str:
         if not rows:
             continue
         lines += [f"## {g.name}", "", "| method (M = 100) | metric [m] | n | method | "
-                  "FastSLAM at its time | | method better on | p |", "|---|---|---|---|---|"
-                  "---|---|---|"]
+                  "FastSLAM at its time | | method better on | p | its CPU / method's |",
+                  "|---|---|---|---|---|---|---|---|---|"]
         for r in rows:
+            p = f"{r['p']:.3g}" if r["n"] > 1 else "n/a"  # no paired test on one episode
             lines.append(f"| {r['method']} | {r['metric']} | {r['n']} | {_mm(r['method_mean'])}"
                          f" | {_mm(r['partner_mean'])} | {r['partner']} | {r['better_on']}/"
-                         f"{r['n']} | {r['p']:.3g} |" if r["n"] > 1 else f"{r['n']} | n/a |")
+                         f"{r['n']} | {p} | {r['cpu_ratio']:.2f} |")
         lines += ["", "| label | runs | M | filter CPU [us/step] | median NEES | ancestors "
                   "(final) | truth RMSE [m] |" + (f" / {target} |" if target else ""),
                   "|---|---|---|---|---|---|---|" + ("---|" if target else "")]
