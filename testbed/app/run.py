@@ -45,6 +45,7 @@ from .rundir import (
     Interrupted,
     RunFolder,
     install_signal_handlers,
+    raise_pending,
     read_status,
     remove_unstarted,
     signal_of,
@@ -359,6 +360,7 @@ def main() -> None:
     install_signal_handlers()
     try:
         hydra_main()
+        raise_pending()  # one whose exception a finaliser dropped after the last job's check
     except (KeyboardInterrupt, Interrupted) as err:
         signum = signal_of(err)
         print(f"hybridslam-run: interrupted ({signal.Signals(signum).name})", file=sys.stderr)

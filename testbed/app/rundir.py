@@ -23,7 +23,11 @@ removed when it holds nothing but Hydra's files).
 
 Signals: :func:`install_signal_handlers` turns SIGTERM into :class:`Interrupted` (SIGINT is
 Python's ``KeyboardInterrupt``); the app prints one line and exits 128 + the signal number
-(130, 143).
+(130, 143). A signal is also remembered: when it lands while Python runs a finaliser or a
+weakref callback (numba's type cache has them), the exception is printed as "Exception
+ignored" and dropped, and the run would go on as if nothing had happened.
+:func:`raise_pending` raises it again where the app checks: a job's start, a job's end (the
+job is then marked ``interrupted``) and the end of the app.
 """
 
 from __future__ import annotations
@@ -39,7 +43,7 @@ from hybridslam.errors import ConfigError
 from . import outputs
 
 __all__ = ["FINISHED", "MARKER", "Interrupted", "RunFolder", "install_signal_handlers",
-           "read_status", "remove_unstarted", "signal_of"]
+           "raise_pending", "read_status", "remove_unstarted", "signal_of"]
 
 MARKER = "run_status.json"
 FINISHED = ("complete", "incomplete")
@@ -57,14 +61,31 @@ class Interrupted(BaseException):  # noqa: N818 - like KeyboardInterrupt, not an
         self.signum = int(signum)
 
 
-def _raise(signum, frame):
-    raise Interrupted(signum)
+# the signals received, in order: what raise_pending raises again if its exception was dropped
+_PENDING: list[int] = []
+
+
+def _exception(signum: int) -> BaseException:
+    return KeyboardInterrupt() if signum == signal.SIGINT else Interrupted(signum)
+
+
+def _on_signal(signum, frame):
+    _PENDING.append(int(signum))
+    raise _exception(signum)
 
 
 def install_signal_handlers() -> None:
-    """SIGTERM raises :class:`Interrupted` in the main thread (SIGINT keeps raising
-    ``KeyboardInterrupt``), so that ``finally`` blocks run and markers are written."""
-    signal.signal(signal.SIGTERM, _raise)
+    """SIGTERM raises :class:`Interrupted` in the main thread, SIGINT ``KeyboardInterrupt``
+    (as Python's own handler does), so that ``finally`` blocks run and markers are written;
+    both are remembered for :func:`raise_pending`."""
+    signal.signal(signal.SIGINT, _on_signal)
+    signal.signal(signal.SIGTERM, _on_signal)
+
+
+def raise_pending() -> None:
+    """Raise the first signal received again (see the module docstring); nothing if none."""
+    if _PENDING:
+        raise _exception(_PENDING[0])
 
 
 def signal_of(err: BaseException) -> int:
@@ -144,6 +165,7 @@ class RunFolder:
 
     def start(self) -> None:
         """The work begins: from here on a failure leaves the folder, marked."""
+        raise_pending()  # no job starts after a signal, even one whose exception was dropped
         self.started = True
         self.mark("running")
 
@@ -159,6 +181,7 @@ class RunFolder:
         when the work had not started yet."""
         try:
             yield self
+            raise_pending()  # a signal during the job whose exception was dropped
         except (KeyboardInterrupt, Interrupted) as err:
             if self.started:
                 self.mark("interrupted", signal=signal.Signals(signal_of(err)).name)
