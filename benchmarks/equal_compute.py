@@ -13,8 +13,10 @@ time of this process, one BLAS and one numba thread: robust to other jobs sharin
 unlike wall time): each hybrid at its preset particle count, FastSLAM 1.0 / 2.0 at a few counts,
 in ``--rounds`` interleaved rounds. Takes each run's least time over the rounds and the median
 over seeds, interpolates each FastSLAM's time between its counts (piecewise linear in
-log M and log time, made monotone) and prints the M whose time equals each hybrid's, for
-``conf/variant/*_eq_*.yaml``.
+log M and log time, made monotone: the report's ``count_at_time``) and prints the M whose
+time equals each hybrid's, for ``conf/variant/*_eq_*.yaml``. Once a sweep has run, its own CPU
+times calibrate the counts more tightly: ``python -m testbed.app.report.equal_compute
+SWEEP_DIR --calibrate``.
 """
 
 from __future__ import annotations
@@ -39,10 +41,9 @@ import numpy as np  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from testbed.app.report.equal_compute import SHORT, count_at_time  # noqa: E402
+
 HYBRIDS = ("ga_fastslam", "pso_fastslam", "ga_pso_fastslam", "ga_pso_fastslam_c")
-SHORT = {"ga_fastslam": "ga", "pso_fastslam": "pso", "ga_pso_fastslam": "gapso",
-         "ga_pso_fastslam_c": "gapso_c", "fastslam1_rm": "rm", "fastslam1_rm_is": "rm_is",
-         "ga_pso_fastslam_rm": "gapso_rm"}
 
 
 def _compose(overrides):
@@ -129,14 +130,13 @@ def main(argv=None) -> int:
     for v, us in fits.items():
         print(f"  {v:<20} " + "  ".join(f"M = {m}: {u:.0f}" for m, u in zip(args.counts, us,
                                                                            strict=True)))
-        mono = np.maximum.accumulate(np.log(us))  # noise can make a larger M look faster
         for h, t in times.items():
-            m = np.exp(np.interp(np.log(t), mono, np.log(args.counts)))
+            m, inside = count_at_time(args.counts, us, t)
             counts[f"{v}_eq_{SHORT[h]}"] = max(1, int(round(m)))
-            if not mono[0] <= np.log(t) <= mono[-1]:  # np.interp clamps to the end counts
+            if not inside:
                 print(f"  warning: {h}'s {t:.0f} us lies outside {v}'s times at --counts "
-                      f"{args.counts[0]}..{args.counts[-1]}: {v}_eq_{SHORT[h]} is clamped to "
-                      "an end count; widen --counts")
+                      f"{args.counts[0]}..{args.counts[-1]}: {v}_eq_{SHORT[h]} is extrapolated "
+                      "along the end segment; widen --counts")
     print("equal-compute particle counts (conf/variant/*_eq_*.yaml):")
     print(json.dumps(counts, indent=1))
     return 0

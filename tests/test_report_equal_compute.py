@@ -8,7 +8,7 @@ import pytest
 from scipy.stats import wilcoxon
 from test_report import _write
 
-from testbed.app.report.equal_compute import main, partners
+from testbed.app.report.equal_compute import calibration, count_at_time, main, partners
 from testbed.app.report.runs import load_runs
 from testbed.app.report.tables import build_groups
 
@@ -80,3 +80,38 @@ def test_one_shared_episode_gives_a_whole_row_without_a_test(tmp_path, capsys):
     row = next(line for line in capsys.readouterr().out.splitlines() if "| truth |" in line)
     assert [c.strip() for c in row.split("|")[1:-1]] == [
         "fastslam1_rm", "truth", "1", "2.00", "1.50", "fastslam1_eq_rm", "0/1", "n/a", "0.75"]
+
+
+def test_count_at_time_interpolates_in_log_log_and_extrapolates_along_the_ends():
+    # time = 2 M^0.8 between the points: any time inside maps back to its M exactly
+    counts = [100, 400, 1600]
+    times = [2 * m ** 0.8 for m in counts]
+    m, inside = count_at_time(counts, times, 2 * 800 ** 0.8)
+    assert inside and m == pytest.approx(800)
+    m, inside = count_at_time(counts, times, 2 * 6400 ** 0.8)  # beyond: the last segment's line
+    assert not inside and m == pytest.approx(6400)
+    m, inside = count_at_time(counts[::-1], times[::-1], 2 * 50 ** 0.8)  # order does not matter
+    assert not inside and m == pytest.approx(50)
+    # noise that makes a larger M look faster is flattened, not followed backwards
+    m, _ = count_at_time([100, 200, 400], [10.0, 9.0, 40.0], 20.0)
+    assert 200 < m < 400
+    assert count_at_time([100], [50.0], 100.0) == (pytest.approx(200.0), False)
+
+
+def test_calibrate_puts_each_partner_at_its_methods_time_in_these_runs(tmp_path, capsys):
+    # FastSLAM 1.0 at M = 100 and its partner at M = 400 cost 100 and 200 us: time grows as
+    # sqrt(M) between them, so the method's 150 us asks for M = 100 * 1.5^2 = 225 (scaling the
+    # partner's count by the time ratio alone would say 300)
+    for v, m, cpu in (("fastslam1", 100, 100.0), ("fastslam1_eq_rm", 400, 200.0),
+                      ("fastslam1_rm", 100, 150.0)):
+        for seed in range(3):
+            _write(tmp_path / "runs", v, seed, 1.0 + seed, particles=m,
+                   filter_cpu_us_per_step=cpu)
+    g = build_groups(load_runs([tmp_path / "runs"]))[0]
+    (row,) = calibration(g)
+    assert (row["partner"], row["particles"], row["suggested"]) == ("fastslam1_eq_rm", 400, 225)
+    assert row["cpu_ratio"] == pytest.approx(4 / 3) and row["inside"] and row["points"] == 2
+    assert main([str(tmp_path / "runs"), "--calibrate"]) == 0
+    out = capsys.readouterr().out
+    assert "| fastslam1_eq_rm | fastslam1_rm | 400 | 1.33 | 225 | 2 |" in out
+    assert "| truth |" not in out  # the comparison itself is not printed

@@ -19,6 +19,13 @@ time than the method, and the row errs in its favour); a second table
 gives what each got: particles, filter CPU time per step, median NEES (median over runs of the
 runs' medians), final surviving ancestors. With ``--target LABEL`` (e.g. the smoothing optimum
 on recorded data) every row also gives the ratio of its truth RMSE mean to the target's.
+
+With ``--calibrate`` it prints instead, for each partner, the particle count whose filter CPU
+time in *these* runs would have matched its method's: interpolated (:func:`count_at_time`)
+between the CPU times of the sweep's own FastSLAM runs (the plain filter at M = 100 and every
+partner). A count measured in a separate benchmark process carries into a sweep only roughly
+(CPU time here moves with what runs beside a job); a pilot sweep's own times are the tighter
+calibration. Timing only: no accuracy enters it.
 """
 
 from __future__ import annotations
@@ -111,6 +118,76 @@ def comparisons(g: Group, target: str | None = None) -> tuple[list[dict], list[d
     return rows, costs
 
 
+def count_at_time(counts, times, t: float) -> tuple[float, bool]:
+    """The particle count whose filter time is ``t``, and whether ``t`` lies within ``times``.
+
+    Piecewise linear in log M and log time between the measured ``(counts, times)``, the times
+    made non-decreasing in M first (noise can make a larger M look faster); beyond them, along
+    the end segment's line; with a single count, time proportional to M.
+    """
+    order = np.argsort(counts)
+    lm = np.log(np.asarray(counts, float)[order])
+    lt = np.maximum.accumulate(np.log(np.asarray(times, float)[order]))
+    x = math.log(t)
+    inside = bool(lt[0] <= x <= lt[-1])
+    if len(lm) == 1:
+        return float(np.exp(lm[0] + x - lt[0])), inside
+    if inside:
+        return float(np.exp(np.interp(x, lt, lm))), inside
+    i = 0 if x < lt[0] else len(lm) - 2
+    rise = lt[i + 1] - lt[i]
+    if rise <= 0:  # a flat end segment: no slope to follow, keep its end count
+        return float(np.exp(lm[0] if i == 0 else lm[-1])), inside
+    return float(np.exp(lm[i] + (x - lt[i]) * (lm[i + 1] - lm[i]) / rise)), inside
+
+
+def calibration(g: Group) -> list[dict]:
+    """One row per partner: its count, its CPU time over the method's, and the count that
+    these runs' own FastSLAM CPU times put at the method's time."""
+    rows = []
+    for method in (lab for lab in g.order if lab in SHORT):
+        for fs, partner in partners(g, method).items():
+            labels = [lab for lab in g.runs if lab == fs or lab.startswith(f"{fs}_eq_")]
+            points: dict[float, list[float]] = {}
+            for lab in labels:
+                m, cpu = _median(_runs(g, lab), "particles"), _cpu(g, lab)
+                if math.isfinite(m) and math.isfinite(cpu) and m > 0 and cpu > 0:
+                    points.setdefault(m, []).append(cpu)
+            target = _cpu(g, method)
+            if not points or not math.isfinite(target):
+                continue
+            counts = sorted(points)
+            m_new, inside = count_at_time(counts, [np.mean(points[m]) for m in counts], target)
+            rows.append({"group": g.name, "method": method, "partner": partner,
+                         "particles": _median(_runs(g, partner), "particles"),
+                         "cpu_ratio": _cpu(g, partner) / target,
+                         "suggested": max(1, int(round(m_new))), "inside": inside,
+                         "points": len(counts)})
+    return rows
+
+
+def calibration_markdown(groups) -> str:
+    lines = []
+    for g in groups:
+        rows = calibration(g)
+        if not rows:
+            continue
+        lines += [f"## {g.name}", "", "| partner | method | M | its CPU / method's | "
+                  "M at the method's CPU | FastSLAM counts it used |", "|---|---|---|---|---|---|"]
+        for r in rows:
+            note = "" if r["inside"] else " (extrapolated)"
+            lines.append(f"| {r['partner']} | {r['method']} | {r['particles']:.0f} | "
+                         f"{r['cpu_ratio']:.2f} | {r['suggested']}{note} | {r['points']} |")
+        lines.append("")
+    if not lines:
+        return "no method with an equal-compute partner in these runs\n"
+    lines.append("Timing only: log M interpolated against log filter CPU time between these "
+                 "runs' FastSLAM counts. To apply one, set `particles` in "
+                 "conf/variant/PARTNER.yaml (say why there) and rerun that variant alone, e.g. "
+                 "`hybridslam-run -m +experiment=PRESET variant=PARTNER`.")
+    return "\n".join(lines) + "\n"
+
+
 def _mm(x) -> str:
     return f"{x[0]:.2f} ± {x[1]:.2f}" if math.isfinite(x[1]) else f"{x[0]:.2f}"
 
@@ -147,12 +224,15 @@ def main(argv=None) -> int:
     parser.add_argument("folders", type=Path, nargs="+", metavar="SWEEP_DIR")
     parser.add_argument("--target", help="a label whose truth RMSE each row is divided by "
                         "(e.g. smoothing)")
+    parser.add_argument("--calibrate", action="store_true",
+                        help="print each partner's particle count at its method's CPU time in "
+                        "these runs instead of the comparison")
     args = parser.parse_args(argv)
     try:
         status = job_status(args.folders)
         groups = build_groups(load_runs(args.folders, status))
         print(status.line(limit=10) + "\n")
-        print(markdown(groups, args.target))
+        print(calibration_markdown(groups) if args.calibrate else markdown(groups, args.target))
     except HybridSlamError as e:
         print(f"error: {e}", file=sys.stderr)
         return 2
