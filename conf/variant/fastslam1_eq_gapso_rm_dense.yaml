@@ -4,13 +4,10 @@
 # `python benchmarks/equal_compute.py --hybrids fastslam1_rm fastslam1_rm_is ga_pso_fastslam_rm --fastslams fastslam1 --counts 400 800 1600 3200 6400 --world sim.engine=kinematic world=random world.n_landmarks=300 world.density=0.01 'world.seed=${seed}'`
 # (CPU time, numba kernels warmed up first; docs/benchmarks.md). resample_threshold: the
 # equal-compute FastSLAM's, chosen on tuning seeds 0-29 (docs/results.md, Equal compute).
-# Calibrated on 2026-12-20 from the sweep's own CPU times (M = 3670 took 0.73x the
-# method's there): `python -m testbed.app.report.equal_compute SWEEP_DIR --calibrate`
-# gave M = 5277 (timing only, no accuracy used; docs/results.md, dense world).
 defaults:
   - particle_filter_schema
   - _self_
 
 name: fastslam1_eq_gapso_rm_dense
-particles: 5277
+particles: 3670
 resample_threshold: 0.5

@@ -8,14 +8,11 @@
 # so M was scaled by (1410/1659)^(1/0.765) (FastSLAM 2.0's log-log slope between M = 400
 # and 800 there) to give it no more than the method's time: timing only, no accuracy was used.
 # resample_threshold: the equal-compute FastSLAM's, chosen on tuning seeds 0-29 (docs/results.md).
-# Calibrated on 2026-12-20 from the sweep's own CPU times (M = 449 took 1.09x the
-# method's there): `python -m testbed.app.report.equal_compute SWEEP_DIR --calibrate`
-# gave M = 415 (timing only, no accuracy used; docs/results.md, dense world).
 defaults:
   - particle_filter_schema
   - _self_
 
 name: fastslam2_eq_rm_is_dense
 proposal: fastslam2
-particles: 415
+particles: 449
 resample_threshold: 0.5

@@ -23,9 +23,10 @@ on recorded data) every row also gives the ratio of its truth RMSE mean to the t
 With ``--calibrate`` it prints instead, for each partner, the particle count whose filter CPU
 time in *these* runs would have matched its method's: interpolated (:func:`count_at_time`)
 between the CPU times of the sweep's own FastSLAM runs (the plain filter at M = 100 and every
-partner). A count measured in a separate benchmark process carries into a sweep only roughly
-(CPU time here moves with what runs beside a job); a pilot sweep's own times are the tighter
-calibration. Timing only: no accuracy enters it.
+partner). Timing only: no accuracy enters it. The counts hold for a rerun of the whole sweep
+(methods and partners interleaved again), not for the partners rerun alone: a shared machine's
+speed moves by the hour, so a partners-only rerun compares the times of two periods
+(docs/benchmarks.md, "Calibrating on a sweep's own times").
 """
 
 from __future__ import annotations
