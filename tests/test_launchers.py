@@ -21,6 +21,7 @@ PRESETS = {"comparison": 8 * 30 * 3, "tuning": 14 * 3 * 30, "particles": 3 * 6 *
            "resample_move": 9 * 30 * 3, "resample_move_dense": 11 * 20 * 2,
            "resample_move_mrclam": 9 * 3 * 4, "resample_move_tuning": 2 * 3 * 30}
 REAL_DATA = {"resample_move_mrclam"}  # recorded episodes: no simulation to cache, no reference
+REPLICATES = ("seed", "filter_seed", "dataset.robot")
 
 
 def _check(folder, n):
@@ -97,3 +98,13 @@ def test_every_preset_composes_and_defines_its_sweep(name):
             if (conf_dir() / key).is_dir():  # a config group, checked above
                 continue
             assert str(OmegaConf.select(job_cfg, key)) == value, o
+    # the settings a preset compares vary fastest, the replicates (seeds, robots) slowest: the
+    # jobs of one episode then run within minutes of each other, so a machine whose speed moves
+    # by the hour gives every compared setting the same conditions (docs/benchmarks.md)
+    compared = [k for k, v in params.items() if k not in REPLICATES and "," in str(v)]
+    first = next((i for i, k in enumerate(params) if k in compared), len(params))
+    late = [k for k in list(params)[first:] if k in REPLICATES]
+    assert not late, f"{name}: replicate keys {late} vary faster than the compared {compared}"
+    if compared:  # consecutive jobs differ in a compared setting first
+        assert [o for o in jobs[0] if o.split("=")[0] in REPLICATES] == \
+               [o for o in jobs[1] if o.split("=")[0] in REPLICATES]

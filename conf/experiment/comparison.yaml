@@ -18,5 +18,5 @@ hydra:
   sweeper:
     params:
       filter_seed: 0,1,2
-      variant: fastslam1,fastslam2,ga_fastslam,pso_fastslam,ga_pso_fastslam,ga_pso_fastslam_c,dead_reckoning,ekf_slam
       seed: range(100,130)
+      variant: fastslam1,fastslam2,ga_fastslam,pso_fastslam,ga_pso_fastslam,ga_pso_fastslam_c,dead_reckoning,ekf_slam

@@ -25,5 +25,5 @@ hydra:
     dir: multirun/comparison_kinematic/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
   sweeper:
     params:
-      variant: fastslam1,fastslam2,ga_fastslam,pso_fastslam,ga_pso_fastslam,ga_pso_fastslam_c,dead_reckoning,ekf_slam
       seed: range(100,130)
+      variant: fastslam1,fastslam2,ga_fastslam,pso_fastslam,ga_pso_fastslam,ga_pso_fastslam_c,dead_reckoning,ekf_slam

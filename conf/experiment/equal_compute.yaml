@@ -22,5 +22,5 @@ hydra:
   sweeper:
     params:
       filter_seed: 0
-      variant: fastslam1_eq_ga,fastslam1_eq_pso,fastslam1_eq_gapso,fastslam1_eq_gapso_c,fastslam2_eq_ga,fastslam2_eq_pso,fastslam2_eq_gapso,fastslam2_eq_gapso_c
       seed: range(100,130)
+      variant: fastslam1_eq_ga,fastslam1_eq_pso,fastslam1_eq_gapso,fastslam1_eq_gapso_c,fastslam2_eq_ga,fastslam2_eq_pso,fastslam2_eq_gapso,fastslam2_eq_gapso_c

@@ -22,5 +22,5 @@ progress: false
 hydra:
   sweeper:
     params:
-      variant: fastslam1,fastslam2,ga_pso_fastslam,ga_pso_fastslam_c,ekf_slam,dead_reckoning
       seed: range(100,130)
+      variant: fastslam1,fastslam2,ga_pso_fastslam,ga_pso_fastslam_c,ekf_slam,dead_reckoning

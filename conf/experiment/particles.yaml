@@ -16,6 +16,6 @@ hydra:
     dir: multirun/particles/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
   sweeper:
     params:
+      seed: range(100,110)
       variant.particles: 10,20,50,100,200,500
       variant: fastslam1,fastslam2,ga_pso_fastslam
-      seed: range(100,110)

@@ -16,5 +16,5 @@ hydra:
   sweeper:
     params:
       variant: ga_pso_fastslam
-      ++variant.stages.1.iterations: 1,2,3,5,8,12
       seed: range(100,110)
+      ++variant.stages.1.iterations: 1,2,3,5,8,12

@@ -21,5 +21,5 @@ hydra:
   sweeper:
     params:
       filter_seed: 0,1,2
-      variant: fastslam1_rm,fastslam1_rm_is,ga_pso_fastslam_rm,fastslam1_eq_rm,fastslam1_eq_rm_is,fastslam1_eq_gapso_rm,fastslam2_eq_rm,fastslam2_eq_rm_is,fastslam2_eq_gapso_rm
       seed: range(100,130)
+      variant: fastslam1_rm,fastslam1_rm_is,ga_pso_fastslam_rm,fastslam1_eq_rm,fastslam1_eq_rm_is,fastslam1_eq_gapso_rm,fastslam2_eq_rm,fastslam2_eq_rm_is,fastslam2_eq_gapso_rm

@@ -27,5 +27,5 @@ hydra:
   sweeper:
     params:
       filter_seed: 0,1
-      variant: fastslam1,fastslam2,fastslam1_rm,fastslam1_rm_is,ga_pso_fastslam_rm,fastslam1_eq_rm_dense,fastslam1_eq_rm_is_dense,fastslam1_eq_gapso_rm_dense,fastslam2_eq_rm_dense,fastslam2_eq_rm_is_dense,fastslam2_eq_gapso_rm_dense
       seed: range(100,120)
+      variant: fastslam1,fastslam2,fastslam1_rm,fastslam1_rm_is,ga_pso_fastslam_rm,fastslam1_eq_rm_dense,fastslam1_eq_rm_is_dense,fastslam1_eq_gapso_rm_dense,fastslam2_eq_rm_dense,fastslam2_eq_rm_is_dense,fastslam2_eq_gapso_rm_dense

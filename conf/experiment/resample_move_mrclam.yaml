@@ -23,5 +23,5 @@ hydra:
   sweeper:
     params:
       filter_seed: 0,1,2,3
-      variant: ekf_slam,smoothing,fastslam1,fastslam1_rm,fastslam1_rm_is,ga_pso_fastslam_rm,fastslam1_eq_rm_mrclam,fastslam1_eq_rm_is_mrclam,fastslam1_eq_gapso_rm_mrclam
       dataset.robot: 1,2,3
+      variant: ekf_slam,smoothing,fastslam1,fastslam1_rm,fastslam1_rm_is,ga_pso_fastslam_rm,fastslam1_eq_rm_mrclam,fastslam1_eq_rm_is_mrclam,fastslam1_eq_gapso_rm_mrclam

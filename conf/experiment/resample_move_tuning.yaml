@@ -21,6 +21,6 @@ hydra:
     params:
       filter_seed: 0
       variant: fastslam1_rm
+      seed: range(0,30)
       ++variant.stages.0.lag: 2,4
       ++variant.stages.0.walk_scale: 0.25,0.5,1.0
-      seed: range(0,30)

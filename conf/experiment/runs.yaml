@@ -16,5 +16,5 @@ hydra:
     dir: multirun/runs/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
   sweeper:
     params:
-      variant: fastslam1,ga_pso_fastslam
       seed: range(100,130)
+      variant: fastslam1,ga_pso_fastslam

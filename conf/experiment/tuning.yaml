@@ -19,6 +19,6 @@ hydra:
     dir: multirun/tuning/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}
   sweeper:
     params:
+      seed: range(0,30)
       variant.resample_threshold: 0.3,0.5,0.75
       variant: fastslam1,fastslam2,ga_fastslam,pso_fastslam,ga_pso_fastslam,ga_pso_fastslam_c,fastslam1_eq_ga,fastslam1_eq_pso,fastslam1_eq_gapso,fastslam1_eq_gapso_c,fastslam2_eq_ga,fastslam2_eq_pso,fastslam2_eq_gapso,fastslam2_eq_gapso_c
-      seed: range(0,30)

@@ -25,6 +25,7 @@ from pathlib import Path
 import hydra
 import numpy as np
 from hydra.core.hydra_config import HydraConfig
+from omegaconf import OmegaConf
 
 from hybridslam.episode import Episode, save_episode
 from hybridslam.errors import HybridSlamError
@@ -45,6 +46,7 @@ from .rundir import (
     Interrupted,
     RunFolder,
     install_signal_handlers,
+    job_identity,
     raise_pending,
     read_status,
     remove_unstarted,
@@ -156,7 +158,8 @@ def run(cfg, output_dir: str | os.PathLike, overrides: Iterable[str] = ()) -> di
     ev = evidence.options(cfg, s.seed)
     out = Path(output_dir)
     keep = [s.episode] if s.episode is not None and s.episode.exists() else []
-    folder = RunFolder(out, overwrite=s.overwrite, resume=s.resume, keep=keep)
+    job = job_identity(OmegaConf.to_container(cfg, resolve=True), overrides)
+    folder = RunFolder(out, overwrite=s.overwrite, resume=s.resume, keep=keep, job=job)
     if folder.skip:
         print(f"skipped (finished already): {out}")
         return outputs.read_metrics(out / "metrics.json")

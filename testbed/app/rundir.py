@@ -18,8 +18,14 @@ Every run writes ``run_status.json`` into its folder (atomically, :mod:`testbed.
 ``episode.npz`` or ``run_status.json``): refuse (the default, one line naming the folder),
 ``overwrite=true`` (remove the old run's files first; Hydra's own ``.hydra/`` and log stay), or
 ``resume=true`` (skip a run whose marker says ``complete`` or ``incomplete``; rerun any other).
-A run that fails *before* its work started leaves no folder behind (the one Hydra made is
-removed when it holds nothing but Hydra's files).
+The marker also records the job (:func:`job_identity`: its overrides and a digest of its
+resolved config without the run-control keys), so that a resume refuses a folder whose finished
+run is of another job: Hydra numbers a sweep's jobs by the order of its parameters, and a sweep
+resumed after its parameters, their order or a config changed would otherwise skip the jobs
+whose numbers held other runs (and Hydra has by then rewritten the folder's ``.hydra/``: the
+report reads the job's overrides from the marker first). A run that fails *before* its work
+started leaves no folder behind (the one Hydra made is removed when it holds nothing but Hydra's
+files).
 
 Signals: :func:`install_signal_handlers` turns SIGTERM into :class:`Interrupted` (SIGINT is
 Python's ``KeyboardInterrupt``); the app prints one line and exits 128 + the signal number
@@ -33,6 +39,7 @@ job is then marked ``interrupted``) and the end of the app.
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import shutil
 import signal
@@ -42,8 +49,9 @@ from hybridslam.errors import ConfigError
 
 from . import outputs
 
-__all__ = ["FINISHED", "MARKER", "Interrupted", "RunFolder", "install_signal_handlers",
-           "raise_pending", "read_status", "remove_unstarted", "signal_of"]
+__all__ = ["FINISHED", "MARKER", "RUN_CONTROL", "Interrupted", "RunFolder",
+           "install_signal_handlers", "is_run_control", "job_identity", "raise_pending",
+           "read_status", "remove_unstarted", "signal_of"]
 
 MARKER = "run_status.json"
 FINISHED = ("complete", "incomplete")
@@ -51,6 +59,25 @@ FINISHED = ("complete", "incomplete")
 _RUN_FILES = ("metrics.json", "episode.npz", MARKER)
 # Hydra's files in a run folder (its config copies and the job log), kept by overwrite
 _HYDRA = (".hydra",)
+
+
+# settings that change how a run is carried out, not what it computes: a resume may change them
+RUN_CONTROL = ("resume", "overwrite", "progress", "compile_ahead", "plots", "cache")
+
+
+def job_identity(config: dict, overrides) -> dict:
+    """What a run's marker records of its job: ``overrides`` (Hydra's, as in
+    ``.hydra/overrides.yaml``) and ``job_key``, the sha256 of the resolved ``config`` (a plain
+    dict) without the :data:`RUN_CONTROL` keys."""
+    kept = {k: v for k, v in config.items() if k not in RUN_CONTROL}
+    text = json.dumps(kept, sort_keys=True, default=str)
+    return {"job_key": hashlib.sha256(text.encode()).hexdigest(),
+            "overrides": [str(o) for o in overrides]}
+
+
+def is_run_control(override: str) -> bool:
+    """Whether a Hydra override sets a :data:`RUN_CONTROL` key (``resume=true``, ...)."""
+    return override.lstrip("+~").partition("=")[0] in RUN_CONTROL
 
 
 class Interrupted(BaseException):  # noqa: N818 - like KeyboardInterrupt, not an error
@@ -127,17 +154,23 @@ class RunFolder:
     overwrite : remove an earlier run's files first instead of refusing
     resume : skip the run if the folder holds a finished one (:attr:`skip`)
     keep : files that must survive ``overwrite`` (the episode a replay reads from this folder)
+    job : :func:`job_identity` of this run, written into every marker; a resume refuses a
+        finished run whose marker names another job (markers without one are taken as before)
     """
 
-    def __init__(self, path, overwrite: bool = False, resume: bool = False, keep=()):
+    def __init__(self, path, overwrite: bool = False, resume: bool = False, keep=(),
+                 job: dict | None = None):
         self.path = Path(path)
         self.skip = False
         self.started = False
+        self._job = dict(job or {})
         existed = self.path.is_dir()
         self._made = not existed or _only_hydra(self.path)
         if existed and _holds_run(self.path):
-            status = (read_status(self.path) or {}).get("status")
+            marker = read_status(self.path) or {}
+            status = marker.get("status")
             if resume and status in FINISHED and (self.path / "metrics.json").is_file():
+                self._check_same_job(marker)
                 self.skip = True
                 return
             if not (overwrite or resume):
@@ -147,6 +180,20 @@ class RunFolder:
                     "resume=true to skip finished runs of a sweep")
             self._clear(keep)
         self.path.mkdir(parents=True, exist_ok=True)
+
+    def _check_same_job(self, marker: dict) -> None:
+        if not self._job or "job_key" not in marker or marker["job_key"] == self._job["job_key"]:
+            return
+
+        def shown(overrides):
+            return " ".join(o for o in overrides if not is_run_control(o)) or "(no overrides)"
+
+        raise ConfigError(
+            f"resume: output folder '{self.path}' holds a finished run of another job "
+            f"({shown(marker.get('overrides', []))}) than this one "
+            f"({shown(self._job['overrides'])}): the sweep's parameters, their order or the "
+            "config changed since it ran. Resume with the command (and code) that started the "
+            "sweep, or give a new hydra.sweep.dir; the finished run is left as it is")
 
     def _clear(self, keep) -> None:
         kept = {Path(k).resolve() for k in keep}
@@ -160,7 +207,7 @@ class RunFolder:
 
     def mark(self, status: str, **info) -> None:
         """Write ``run_status.json`` atomically."""
-        text = json.dumps({"status": status, **info}, indent=2) + "\n"
+        text = json.dumps({"status": status, **info, **self._job}, indent=2) + "\n"
         outputs.write_atomic(self.path / MARKER, lambda fh: fh.write(text))
 
     def start(self) -> None:

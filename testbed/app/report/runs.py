@@ -19,6 +19,8 @@ from pathlib import Path
 
 from hybridslam.errors import HybridSlamError
 
+from ..rundir import is_run_control, read_status
+
 __all__ = ["JobStatus", "ReportError", "Run", "job_status", "load_runs"]
 
 REQUIRED = ("variant", "seed", "particles", "episode_sha256")
@@ -77,6 +79,21 @@ def _overrides(folder: Path) -> list:
     except (OSError, yaml.YAMLError) as err:
         raise ReportError(f"'{path}' is not readable YAML: {err}") from err
     return [str(o) for o in out]
+
+
+def _job_id(overrides) -> tuple:
+    """A job's overrides as a key that a resume (``resume=true``, ``progress=...``) keeps."""
+    return tuple(sorted(o for o in overrides if not is_run_control(o)))
+
+
+def _job_overrides(folder: Path) -> list:
+    """The overrides of the job whose run the folder holds: its marker's where it records them
+    (Hydra rewrites ``.hydra/`` for a job that a resume then refuses to run there), else
+    ``.hydra/overrides.yaml``."""
+    recorded = (read_status(folder) or {}).get("overrides")
+    if isinstance(recorded, list):
+        return [str(o) for o in recorded]
+    return _overrides(folder)
 
 
 def load_runs(folders, status: JobStatus | None = None) -> list[Run]:
@@ -194,10 +211,10 @@ def job_status(folders) -> JobStatus:
             found = {}
             for overrides_file in sweep.rglob(".hydra/overrides.yaml"):
                 job = overrides_file.parent.parent
-                found[tuple(sorted(_overrides(job)))] = job
+                found[_job_id(_job_overrides(job))] = job
             for num, job in enumerate(_expected_jobs(multirun)):
                 status.expected += 1
-                where = found.get(tuple(sorted(job)))
+                where = found.get(_job_id(job))
                 if where is None:
                     status.missing.append((sweep, num, job))
                 elif not (where / "metrics.json").is_file():
