@@ -184,8 +184,9 @@ def calibration_markdown(groups) -> str:
         return "no method with an equal-compute partner in these runs\n"
     lines.append("Timing only: log M interpolated against log filter CPU time between these "
                  "runs' FastSLAM counts. To apply one, set `particles` in "
-                 "conf/variant/PARTNER.yaml (say why there) and rerun that variant alone, e.g. "
-                 "`hybridslam-run -m +experiment=PRESET variant=PARTNER`.")
+                 "conf/variant/PARTNER.yaml (say why there) and rerun the whole sweep, its "
+                 "methods beside their partners: a partners-only rerun compares the times of "
+                 "two periods of a machine whose speed drifts.")
     return "\n".join(lines) + "\n"
 
 
