@@ -62,7 +62,7 @@ _HYDRA = (".hydra",)
 
 
 # settings that change how a run is carried out, not what it computes: a resume may change them
-RUN_CONTROL = ("resume", "overwrite", "progress", "compile_ahead", "plots", "cache")
+RUN_CONTROL = ("resume", "overwrite", "progress", "compile_ahead", "plots", "cache", "cache_dir")
 
 
 def job_identity(config: dict, overrides) -> dict:
