@@ -170,7 +170,7 @@ class RunFolder:
             marker = read_status(self.path) or {}
             status = marker.get("status")
             if resume and status in FINISHED and (self.path / "metrics.json").is_file():
-                self._check_same_job(marker)
+                self._refuse_another_job(marker)
                 self.skip = True
                 return
             if not (overwrite or resume):
@@ -181,7 +181,7 @@ class RunFolder:
             self._clear(keep)
         self.path.mkdir(parents=True, exist_ok=True)
 
-    def _check_same_job(self, marker: dict) -> None:
+    def _refuse_another_job(self, marker: dict) -> None:
         if not self._job or "job_key" not in marker or marker["job_key"] == self._job["job_key"]:
             return
 
