@@ -55,9 +55,15 @@ def wrap_angle(angle):
 
 
 def circular_mean(angles, weights, axis=-1):
-    """Weighted circular mean ``atan2(sum w sin a, sum w cos a)`` along ``axis`` [rad]."""
-    if axis in (-1, np.ndim(angles) - 1) and np.ndim(weights) == 1:
-        return np.arctan2(np.sin(angles) @ weights, np.cos(angles) @ weights)
-    s = np.sum(weights * np.sin(angles), axis=axis)
-    c = np.sum(weights * np.cos(angles), axis=axis)
-    return np.arctan2(s, c)
+    """Weighted circular mean ``atan2(sum w sin a, sum w cos a)`` along ``axis`` [rad].
+
+    ``weights`` is 1-D, one weight per element along ``axis``, or broadcastable to
+    ``angles``' shape.
+    """
+    a = np.asarray(angles, dtype=float)
+    w = np.asarray(weights, dtype=float)
+    if w.ndim == 1:
+        a = np.moveaxis(a, axis, -1)
+        return np.arctan2(np.sin(a) @ w, np.cos(a) @ w)
+    w = np.broadcast_to(w, a.shape)
+    return np.arctan2(np.sum(w * np.sin(a), axis=axis), np.sum(w * np.cos(a), axis=axis))

@@ -220,7 +220,21 @@ class Episode:
                 kw[name] = kw[name][sel]
         kw["obs_step"] = self.obs_step[sel] - start_step
         kw["initial_pose"] = init
-        return Episode(**kw, meta=dict(self.meta))
+        return Episode(**kw, meta=_window_meta(self.meta, start_step, stop_step))
+
+
+def _window_meta(meta: dict, start_step: int, stop_step: int) -> dict:
+    """``meta`` of a window: the bridged steps' odometry variance factors
+    (``odometry_cov_scale``, ``[[step, factor], ...]``) kept inside the window and renumbered
+    from its first step; anything else as it is (a malformed table is left for
+    :func:`hybridslam.readings.episode_cov_scale` to name)."""
+    out = dict(meta)
+    entries = out.get("odometry_cov_scale")
+    if isinstance(entries, list) and all(isinstance(e, (list, tuple)) and len(e) == 2
+                                         for e in entries):
+        out["odometry_cov_scale"] = [[e[0] - start_step, e[1]] for e in entries
+                                     if start_step <= e[0] < stop_step]
+    return out
 
 
 def _check_shape(name: str, arr: np.ndarray, shape: tuple) -> None:

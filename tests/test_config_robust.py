@@ -42,3 +42,14 @@ def test_check_int_still_accepts_whole_floats_and_rejects_others():
         check_int("o", "k", 4.5)
     with pytest.raises(ConfigError, match="must be >= 0"):
         check_int("o", "k", -(2**60), lo=0)
+
+
+def test_landmarks_below_the_scanner_are_refused_before_the_simulation():
+    # the rays start sensor.mount_height above the ground: lower cylinders are never seen
+    with pytest.raises(ConfigError, match=r"world.landmark_height=0.5 m is not above "
+                                          r"sensor.mount_height=0.8 m"):
+        build_settings(_compose("world=simple", "world.landmark_height=0.5"))
+    assert build_settings(_compose("world=simple", "world.landmark_height=0.5",
+                                   "sensor.mount_height=0.3")).sensor.mount_height == 0.3
+    # the kinematic engine has no rays: its landmarks may be any height
+    build_settings(_compose("world=simple", "world.landmark_height=0.5", "sim.engine=kinematic"))

@@ -319,6 +319,19 @@ def test_window_from_start_and_whole():
     assert np.all(w0.obs_step < 3)
 
 
+def test_window_renumbers_the_bridged_steps_odometry_factors():
+    # load_episode(invalid_readings="drop") records [[step, factor], ...]; a window keeps the
+    # steps inside it, numbered from its first step, so the filter inflates the same readings
+    from hybridslam.readings import episode_cov_scale
+
+    ep = _episode(meta={"odometry_cov_scale": [[2, 2.0], [6, 3.0], [11, 4.0]]})
+    w = ep.window(4, 10)
+    assert w.meta["odometry_cov_scale"] == [[2, 3.0]]
+    np.testing.assert_array_equal(episode_cov_scale(w), episode_cov_scale(ep)[4:10])
+    assert ep.meta["odometry_cov_scale"] == [[2, 2.0], [6, 3.0], [11, 4.0]]
+    assert episode_cov_scale(ep.window(7, 11)) is None
+
+
 @pytest.mark.parametrize("start, stop", [(-1, 4), (4, 4), (5, 3), (0, 13)])
 def test_window_bounds(start, stop):
     with pytest.raises(EpisodeError, match="window"):

@@ -17,7 +17,7 @@ from testbed.app.report.runs import job_status
 
 PRESETS = {"comparison": 8 * 30 * 3, "tuning": 14 * 3 * 30, "particles": 3 * 6 * 10,
            "ga_generations": 6 * 10, "pso_iterations": 6 * 10, "runs": 2 * 30,
-           "equal_compute": 8 * 30, "comparison_kinematic": 8 * 30,
+           "equal_compute": 14 * 30, "comparison_kinematic": 8 * 30,
            "resample_move": 9 * 30 * 3, "resample_move_dense": 11 * 20 * 2,
            "resample_move_mrclam": 9 * 3 * 4, "resample_move_tuning": 2 * 3 * 30}
 REAL_DATA = {"resample_move_mrclam"}  # recorded episodes: no simulation to cache, no reference

@@ -90,6 +90,20 @@ def test_circular_mean_across_the_wrap():
     assert m > 0
 
 
+def test_circular_mean_weights_follow_the_axis():
+    # 1-D weights weigh the elements along `axis`, whichever axis it is
+    a = np.array([[0.1, 3.0], [0.3, -3.0]])
+    w = np.array([0.9, 0.1])
+    m0 = circular_mean(a, w, axis=0)
+    np.testing.assert_allclose(m0, [np.arctan2(0.9 * np.sin(0.1) + 0.1 * np.sin(0.3),
+                                               0.9 * np.cos(0.1) + 0.1 * np.cos(0.3)),
+                                    np.arctan2(0.9 * np.sin(3.0) + 0.1 * np.sin(-3.0),
+                                               0.9 * np.cos(3.0) + 0.1 * np.cos(-3.0))])
+    np.testing.assert_allclose(m0, circular_mean(a.T, w, axis=-1))
+    np.testing.assert_allclose(circular_mean(a, np.broadcast_to(w[:, None], a.shape), axis=0),
+                               m0)
+
+
 # --- observation ----------------------------------------------------------------------------
 def _pose_landmark_cases():
     rng = np.random.default_rng(1)

@@ -172,3 +172,30 @@ def test_log_axes_label_plain_numbers_at_1_2_and_5_only():
     assert [major(v, 0) for v in (100.0, 1000.0)] == ["100", "1000"]
     assert [minor(v, 0) for v in (200.0, 300.0, 500.0, 700.0, 2000.0, 5000.0, 0.05)] == \
         ["200", "", "500", "", "2000", "5000", "0.05"]
+
+
+def test_the_nees_figure_averages_one_row_per_run_so_its_band_holds():
+    # R runs of a consistent filter: pose NEES ~ chi2_3 at every row, 16 rows per time bin.
+    # Averaging one row per run, the ANEES lies in nees_band(3, R) about 95 % of the times; a
+    # filter 2x overconfident falls outside at most of them (averaging every row of a bin
+    # would squeeze both inside the band)
+    from hybridslam.metrics import nees_band
+    from testbed.app.report.figures import anees_at
+
+    rng = np.random.default_rng(3)
+    runs, rows = 20, 960
+    t = np.linspace(0.0, 96.0, rows)
+    times = np.linspace(0.8, 95.2, 60)
+    lo, hi = nees_band(3, runs)
+
+    def share_in_band(scale):
+        series = [(t, scale * rng.chisquare(3, rows)) for _ in range(runs)]
+        a = anees_at(series, times)
+        return np.mean((a >= lo) & (a <= hi))
+
+    assert share_in_band(1.0) > 0.85
+    assert share_in_band(2.0) < 0.1
+    # the row nearest each time, and nothing past a run's end
+    short = (np.array([0.0, 1.0, 2.0]), np.array([1.0, 10.0, 100.0]))
+    np.testing.assert_array_equal(anees_at([short], [0.4, 0.6, 2.0, 2.5]),
+                                  [1.0, 10.0, 100.0, np.nan])

@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 
-from testbed.app.report.navigation import main, predictor_table, totals_table
+from testbed.app.report.navigation import main, nees_inconsistency, predictor_table, totals_table
 
 
 def _write(folder, variant, seed, rmse, nees, collisions):
@@ -67,3 +68,34 @@ def test_totals_add_up_the_runs(tmp_path):
     assert rows["b"]["replans"] == 10
     assert rows["a"]["planning_adds_mean"] == 0.1
     assert abs(rows["a"]["claim_error_median_m"] - 0.3) < 1e-12
+
+
+def test_nees_inconsistency_is_zero_at_the_median_a_consistent_run_has():
+    # a run's median NEES over its steps: chi2_2's median (2 ln 2) for a consistent position
+    # estimate, not its mean 2; a filter 1.44x overconfident has a median near 2
+    rng = np.random.default_rng(0)
+    consistent = float(np.median(np.sum(rng.standard_normal((20_000, 2)) ** 2, axis=1)))
+    overconfident = 1.44 * consistent
+    assert nees_inconsistency({"nees_position_median": consistent}) < 0.02
+    assert (nees_inconsistency({"nees_position_median": overconfident})
+            > nees_inconsistency({"nees_position_median": consistent}) + 0.3)
+    assert nees_inconsistency({"nees_position_median": 2 * np.log(2)}) == pytest.approx(0.0)
+    # the pose fallback has 3 degrees of freedom
+    assert nees_inconsistency({"nees_pose_median": 2.366}) == pytest.approx(0.0, abs=1e-3)
+    assert np.isnan(nees_inconsistency({"nees_position_median": 0.0}))
+    assert np.isnan(nees_inconsistency({}))
+
+
+def test_runs_without_overrides_are_grouped_by_forest_not_pooled(tmp_path):
+    # no .hydra/overrides.yaml: the condition is the run's episode_key (the seed in it),
+    # never condition_key, which is the same for every forest of one generator
+    for seed in range(3):
+        for i, v in enumerate(("a", "b", "c")):
+            folder = tmp_path / f"{v}{seed}"
+            _write(folder, v, seed, rmse=0.1 * (i + 1), nees=2.0, collisions=i)
+            (folder / ".hydra" / "overrides.yaml").unlink()
+            m = json.loads((folder / "metrics.json").read_text())
+            m.update(episode_key=f"forest{seed}", condition_key="forests")
+            (folder / "metrics.json").write_text(json.dumps(m))
+    rows = {(r["outcome"], r["predictor"]): r for r in predictor_table([tmp_path])}
+    assert rows[("collision_events", "rmse_pose_m")]["conditions"] == 3

@@ -284,3 +284,56 @@ def test_rerun_matches_the_filters_own_updates():
     np.testing.assert_allclose(snaps[1][0], mu1)
     ll2, *_ = ekf_update(block[:, 1], t.epochs[1].z, mu1, snaps[1][1], snaps[1][2], R_OBS)
     np.testing.assert_allclose(ll, ll1 + ll2)
+
+
+def test_donors_never_share_a_pose_of_the_particles_block():
+    """A GA/PSO centre must not depend on the particle's own block: no donor may hold any of
+    its lag poses. Particles 0 and 1 are copies of one parent whose moves were rejected and
+    then each drew its own last pose (they share the first lag pose only); 2 and 3 are whole
+    copies; 4 and 5 are their own."""
+    from hybridslam.soft.block_centres import donor_blocks
+    from hybridslam.soft.resample_move import pose_labels
+
+    block = np.zeros((6, 2, 3))
+    block[:, 0, 0] = [1.0, 1.0, 2.0, 2.0, 3.0, 4.0]
+    block[:, 1, 0] = [5.0, 6.0, 7.0, 7.0, 8.0, 9.0]
+    lineage = pose_labels(block)
+    d_frozen = np.broadcast_to(np.arange(6.0)[:, None, None], (6, 2, 3)).copy()
+    pid = np.arange(6)
+    fallback = np.full((400, 6, 2, 3), -1.0)
+    donors = donor_blocks(d_frozen, lineage, pid, np.random.default_rng(0), 400,
+                          fallback)[..., 0, 0]
+    forbidden = {0: {0, 1}, 1: {0, 1}, 2: {2, 3}, 3: {2, 3}, 4: {4}, 5: {5}}
+    for i, bad in forbidden.items():
+        used = set(donors[:, i].tolist()) - {-1.0}
+        assert used and not used & bad, (i, sorted(used))
+        assert used == set(range(6)) - bad  # every other particle is a donor
+
+
+def test_a_one_step_epoch_keeps_its_motion_noise():
+    """One control step's covariance V Q V^T is singular (two noises, three coordinates), but
+    the filter's sampled pose carries noise there: the target keeps that epoch free, so a
+    block's innovations give back its poses exactly and a move is reversible."""
+    odo_cov = np.diag([0.4**2, 0.15**2])
+    T1, C1 = _motion(np.array([[2.0, 0.2]]), np.full(1, 0.1), odo_cov)
+    T2, C2 = _motion(np.array([[2.0, 0.2]] * 4), np.full(4, 0.1), odo_cov)
+    assert abs(np.linalg.det(C1)) < 1e-24 < np.linalg.det(C2)
+    ref = _tiny(3)
+    t = BlockTarget(np.zeros((3, 3)), ref.epochs, np.array([T1, T2]), np.array([C1, C2]), R_OBS)
+    assert t.free.all()
+    rng = np.random.default_rng(5)
+    pid = np.arange(3)
+    # a block sampled as FastSLAM 1.0 does: noisy odometry through the nonlinear motion model
+    odo = np.array([[2.0, 0.2]]) + rng.standard_normal((3, 2)) * np.sqrt(np.diag(odo_cov))
+    x1 = np.stack([propagate_block(np.zeros((1, 3)), odo[i:i + 1], np.full(1, 0.1))[-1, 0]
+                   for i in range(3)])
+    block = np.stack([x1, compose(x1, T2) + rng.normal(0, 0.02, (3, 3))], axis=1)
+    d = t.innovations(block, pid)
+    assert np.all(np.abs(d[:, 0, :2]) > 1e-4)  # the step's noise is not thrown away
+    np.testing.assert_allclose(t.poses(d, pid), block, atol=1e-12)
+    assert np.all(np.isfinite(t.log_pi(d, pid)))
+    # a random walk's proposals there have a proper target density
+    opts = ResampleMoveOptions(proposals=("walk",), walk_scale=0.5)
+    lp = t.log_pi(d, pid)
+    _, lp2, _, _ = move_step("walk", t, d, lp, np.zeros(3), pid, rng, opts, d.copy(), pid)
+    assert np.all(np.isfinite(lp2))

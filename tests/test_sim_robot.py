@@ -102,3 +102,38 @@ def test_caster_rolls_freely_and_wheels_drive_forward(tmp_path):
     assert abs(pose[1]) < 0.01 and abs(pose[2]) < 0.005
     # A ball rolling at 1.5 m/s spins at v / r = 10 rad/s; a locked caster would not spin.
     assert caster == pytest.approx(speed / cfg.caster_radius, rel=0.1)
+
+
+@pytest.mark.sim
+def test_wheel_frames_follow_the_base_while_driving(tmp_path):
+    # link states from forward kinematics of the current state, not of the last physics step
+    with World() as w:
+        w.build(load_world(world_path("simple"), start_pose=[2.0, -1.0, 0.7]), RobotConfig(),
+                tmp_path)
+        w.settle(0.5)
+        w.set_wheel_speeds(8.0, 7.0)
+        for _ in range(40):
+            w.step_control()
+        wheels = w.link_positions()
+        centre = w.robot_position_3d()
+    mid = (wheels["left_wheel_joint"] + wheels["right_wheel_joint"]) / 2
+    np.testing.assert_allclose(mid, centre, atol=1e-6)
+
+
+@pytest.mark.sim
+def test_a_kidnapping_moves_the_axle_by_the_configured_displacement(tmp_path):
+    from testbed.sim.faults import FaultConfig, FaultInjector
+    from testbed.sim.sensor import SensorConfig
+
+    cfg = FaultConfig(kidnap_at_s=0.05, kidnap_dx=3.0, kidnap_dy=2.0, kidnap_dtheta=0.5)
+    faults = FaultInjector(cfg, SensorConfig(), np.arange(3), 0.025, np.random.default_rng(0))
+    with World() as w:
+        w.build(load_world(world_path("simple"), start_pose=[2.0, -1.0, 0.7]), RobotConfig(),
+                tmp_path)
+        w.settle(0.5)
+        before = w.robot_pose()
+        faults.after_physics(1, w)
+        after = w.robot_pose()
+    assert faults.counts["kidnapped_at_step"] == 1
+    np.testing.assert_allclose(after[:2] - before[:2], [3.0, 2.0], atol=1e-6)
+    assert after[2] - before[2] == pytest.approx(0.5, abs=1e-6)

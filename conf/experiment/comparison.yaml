@@ -3,9 +3,12 @@
 # seeds 100-129), three filter seeds each, with the episode cache and the posterior reference.
 #   hybridslam-run -m +experiment=comparison hydra/launcher=joblib
 #   hybridslam-report multirun/comparison/DATE/TIME
-# 8 variants x 30 seeds x 3 filter seeds = 720 jobs. The outer loop is the filter seed, so the
-# first 30 jobs (filter seed 0 of FastSLAM 1.0) simulate the 30 episodes in parallel without
-# waiting on each other's cache locks; every later job replays a cached episode.
+# 8 variants x 30 seeds x 3 filter seeds = 720 jobs. The variants of one episode run side by
+# side (`variant` varies fastest), so the first job of each seed simulates the episode and
+# computes its reference while the job beside it waits on the cache lock. To simulate the
+# episodes in parallel first (docs/app.md, "Warming the cache"):
+#   hybridslam-run -m +experiment=comparison variant=dead_reckoning filter_seed=0 \
+#       hydra/launcher=joblib hydra.sweep.dir=multirun/warm
 cache: true
 reference: true
 plots: false

@@ -8,7 +8,8 @@ depends neither on the draw nor on particle ``i``'s current block. The centres h
 - the particle's target ``pi_i`` (its anchor and pre-lag map: conditioning variables),
 - fresh draws from the motion prior chain from the anchor,
 - *donors*: the blocks of other particles as they were before this move, never of a particle
-  that shares ``i``'s resampling parent (a copy of ``i``'s own block).
+  that holds any of ``i``'s lag poses (a copy of ``i``'s block or of part of it: two copies of
+  one parent whose moves were rejected share the older epochs of their blocks).
 
 Kinds (``proposals`` of :class:`~hybridslam.soft.resample_move.ResampleMoveOptions`):
 
@@ -44,16 +45,22 @@ def prior_draws(target, pid, rng, n_draws):
 
 def donor_blocks(d_frozen, lineage, pid, rng, n_draws, fallback):
     """(n_draws, n, L, 3) donors' innovations for particles ``pid``: uniform among the particles
-    of another lineage (``lineage`` (M,), e.g. the resampling parents), ``fallback`` draws where
-    a particle has none (every particle is a copy of one parent)."""
+    that share none of ``i``'s lag poses (``lineage`` (L, M): per lag epoch, equal labels for
+    equal poses, :func:`~hybridslam.soft.resample_move.pose_labels`; a (M,) row is one label per
+    particle), ``fallback`` draws where a particle has none (every particle shares a pose)."""
+    lineage = np.atleast_2d(lineage)
     M = d_frozen.shape[0]
+
+    def shares(j):
+        return np.any(lineage[:, j] == lineage[:, pid][:, None], axis=0)
+
     j = rng.integers(M, size=(n_draws, len(pid)))
-    for _ in range(3):  # a few redraws of donors of one's own lineage
-        bad = lineage[j] == lineage[pid][None]
+    for _ in range(3):  # a few redraws of donors that share a pose
+        bad = shares(j)
         if not bad.any():
             break
         j = np.where(bad, rng.integers(M, size=j.shape), j)
-    bad = lineage[j] == lineage[pid][None]
+    bad = shares(j)
     return np.where(bad[..., None, None], fallback, d_frozen[j])
 
 

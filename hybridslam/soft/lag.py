@@ -24,7 +24,11 @@ Epoch` snapshots (the observed landmarks only, never whole maps), carried throug
 with ``Epoch.take``. Blocks are parametrised by *innovations* ``d_k = x_k - x_{k-1} (+) T_k``
 (global frame, heading wrapped): the map ``d -> b`` is triangular with identity diagonal, so
 densities in ``d`` are densities in ``b``. An epoch without motion (``C_k = 0``, e.g. an epoch
-split off at the same step) ties ``x_k = x_{k-1} (+) T_k``: its innovation is 0.
+split off at the same step) ties ``x_k = x_{k-1} (+) T_k``: its innovation is 0. An epoch of one
+control step has a singular ``C_k = V Q V^T`` (rank 2: two odometry noises move three pose
+coordinates), yet its sampled pose carries real noise: the target gives it ``C_k`` plus a jitter
+of ``JITTER_SHARE`` times its largest variance in every direction (a standard deviation 1 % of
+the largest), so that its innovation stays free and every move stays reversible.
 """
 
 from __future__ import annotations
@@ -40,8 +44,12 @@ from ..fastslam.epoch import commit
 from ..landmarks import ekf_update
 from .posegauss import LOG_2PI
 
-# an epoch prior with less spread than this [m^2 rad^2 m^2] ties the pose to its predecessor
-_TIED_DET = 1e-24
+# an epoch prior with less total variance than this [m^2 + rad^2] ties the pose to its
+# predecessor; one with a determinant below _SINGULAR_DET [m^2 rad^2 m^2] but more variance is
+# singular (one control step) and gets JITTER_SHARE of its largest variance on the diagonal
+_TIED_TRACE = 1e-18
+_SINGULAR_DET = 1e-24
+JITTER_SHARE = 1e-4
 
 
 def compose(a, t):
@@ -89,8 +97,11 @@ class BlockTarget:
         self.T, self.C = np.asarray(T, float), np.asarray(C, float)
         self.R = np.asarray(observation_cov, float)
         self.lag = len(self.epochs)
-        self.free = np.linalg.det(self.C) > _TIED_DET  # (L,)
-        C = np.where(self.free[:, None, None], self.C, np.eye(3))
+        self.free = np.trace(self.C, axis1=1, axis2=2) > _TIED_TRACE  # (L,)
+        singular = self.free & (np.linalg.det(self.C) <= _SINGULAR_DET)
+        jitter = JITTER_SHARE * np.linalg.eigvalsh(self.C)[:, -1]
+        C = np.where(singular[:, None, None], self.C + jitter[:, None, None] * np.eye(3), self.C)
+        C = np.where(self.free[:, None, None], C, np.eye(3))
         self.C_inv = np.linalg.inv(C)
         self.C_chol = np.linalg.cholesky(C)
         self._const = np.where(self.free, -0.5 * (np.linalg.slogdet(C)[1] + 3 * LOG_2PI), 0.0)

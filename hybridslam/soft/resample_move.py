@@ -155,10 +155,12 @@ def move_step(kind, target, d, lp, log_w, pid, rng, opts, d_frozen, lineage, sna
     return d, lp, log_w, take
 
 
-def block_labels(d):
-    """(M,) equal labels for particles with identical blocks (copies of one parent)."""
-    flat = np.ascontiguousarray(d.reshape(d.shape[0], -1))
-    return np.unique(flat, axis=0, return_inverse=True)[1].reshape(-1)
+def pose_labels(block):
+    """(L, M) labels of the particles' block poses (M, L, 3), per lag epoch: equal where two
+    particles hold the same pose (copies of one parent that no move has separated since)."""
+    return np.stack([np.unique(np.ascontiguousarray(block[:, k]), axis=0,
+                               return_inverse=True)[1].reshape(-1)
+                     for k in range(block.shape[1])])
 
 
 class _RunState:
@@ -224,9 +226,10 @@ class ResampleMoveStage(Stage):
         o, p = self.options, ctx.particles
         target = hist.target(ctx.observation_cov)
         pid = np.arange(p.size)
-        d = target.innovations(hist.block(), pid)
+        block = hist.block()
+        d = target.innovations(block, pid)
         lp, snaps = target.log_pi(d, pid, keep=True)
-        d_frozen, lineage = d.copy(), block_labels(d)
+        d_frozen, lineage = d.copy(), pose_labels(block)
         log_w = p.log_weights.copy()
         for _ in range(o.sweeps):
             for kind in o.proposals:

@@ -395,6 +395,11 @@ def _build_settings(cfg, overrides: list) -> Settings:
     )
     if settings.mode == "kinematic":
         refuse_without_physics(settings)
+    if settings.mode == "simulate" and settings.world.landmark_height <= sensor.mount_height:
+        raise ConfigError(f"world.landmark_height={settings.world.landmark_height} m is not above "
+                          f"sensor.mount_height={sensor.mount_height} m: every ray of the scanner "
+                          "passes over the landmarks, so it would never see one; raise the "
+                          "landmarks or lower the sensor")
     if settings.task is not None:
         settings.task.goal_array(settings.world.goals)  # the goals exist and are [x, y] pairs
     return settings

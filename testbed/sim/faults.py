@@ -157,13 +157,17 @@ class FaultInjector:
             return
         import pybullet as pb
 
-        pos, orn = pb.getBasePositionAndOrientation(world.robot_id,
-                                                    physicsClientId=world.client)
-        turn = pb.getQuaternionFromEuler([0.0, 0.0, c.kidnap_dtheta])
-        _, new_orn = pb.multiplyTransforms([0, 0, 0], turn, [0, 0, 0], orn)
-        new_pos = [pos[0] + c.kidnap_dx, pos[1] + c.kidnap_dy, pos[2]]
-        pb.resetBasePositionAndOrientation(world.robot_id, new_pos, new_orn,
-                                           physicsClientId=world.client)
+        cid = world.client
+        axle = world.robot_position_3d()
+        _, orn = pb.getBasePositionAndOrientation(world.robot_id, physicsClientId=cid)
+        turn = pb.getQuaternionFromEuler([0.0, 0.0, c.kidnap_dtheta], physicsClientId=cid)
+        _, new_orn = pb.multiplyTransforms([0, 0, 0], turn, [0, 0, 0], orn, physicsClientId=cid)
+        # the pose is the axle midpoint's, but pybullet places the base's centre of mass: move
+        # the axle by (dx, dy) and turn about it, then put the centre of mass where that puts it
+        rot = np.array(pb.getMatrixFromQuaternion(new_orn, physicsClientId=cid)).reshape(3, 3)
+        new_pos = axle + np.array([c.kidnap_dx, c.kidnap_dy, 0.0]) + rot @ world.base_com
+        pb.resetBasePositionAndOrientation(world.robot_id, new_pos.tolist(), new_orn,
+                                           physicsClientId=cid)
         self.counts["kidnapped_at_step"] = int(k)
 
     # 2. odometry --------------------------------------------------------------------------

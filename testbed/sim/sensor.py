@@ -15,6 +15,11 @@ pose to that centre; bearings are counter-clockwise from the robot's x axis, wra
 
 Observations of one scan are ordered by true bearing (scan order), never by id, so that an
 unknown-association filter cannot read identities from the order.
+
+``max_range`` and ``fov_deg`` bound the *rays*, as a scanner's do: a landmark is seen when its
+surface is within them, so a reported centre can lie up to ``landmark_radius`` beyond
+``max_range`` and its bearing a little outside ``fov_deg / 2``. The kinematic engine
+(:mod:`hybridslam.synthetic`, ``sim.engine=kinematic``) has no surfaces and cuts on the centre.
 """
 
 from __future__ import annotations

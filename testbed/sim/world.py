@@ -217,6 +217,11 @@ class World:
         origin = np.asarray(pos) - rot @ self._base_com
         return np.array([origin[0], origin[1], np.arctan2(rot[1, 0], rot[0, 0])])
 
+    @property
+    def base_com(self) -> np.ndarray:
+        """The base's centre of mass in its link frame (3,) [m] (pybullet places bodies by it)."""
+        return self._base_com.copy()
+
     def robot_position_3d(self) -> np.ndarray:
         """Base-frame origin in the world (3,) [m] (the axle midpoint, at axle height)."""
         pos, q = pb.getBasePositionAndOrientation(self.robot_id, physicsClientId=self.client)
@@ -238,7 +243,9 @@ class World:
         """World positions (3,) [m] of the wheel link frames, by joint name."""
         out = {}
         for name, j in zip(WHEEL_JOINTS, self.wheel_joints, strict=True):
-            state = pb.getLinkState(self.robot_id, j, physicsClientId=self.client)
+            # forward kinematics of the current state (else the frame of the last step)
+            state = pb.getLinkState(self.robot_id, j, computeForwardKinematics=1,
+                                    physicsClientId=self.client)
             out[name] = np.asarray(state[4])
         return out
 

@@ -4,8 +4,9 @@
   analysis), one panel per RMSE metric;
 - ``paired``: per-episode differences ``variant - baseline`` of the robot RMSE (each dot an
   episode, the bar its mean; left of zero: better than the baseline);
-- ``nees``: the pose NEES averaged over a variant's runs per time bin, with the 95 % band of an
-  average of that many runs (:func:`hybridslam.metrics.nees_band`), log scale;
+- ``nees``: the pose NEES averaged over a variant's runs (ANEES) at each time bin's centre, one
+  value per run (:func:`anees_at`), with the 95 % band of an average of that many runs
+  (:func:`hybridslam.metrics.nees_band`), log scale;
 - ``study``: for a parameter study (labels ``VARIANT key=value`` with one numeric key), each
   RMSE against the parameter with error bars;
 - ``runs``: how the mean and its margin settle as episodes are added (in seed order);
@@ -115,6 +116,27 @@ def _nees_series(run):
     return np.atleast_1d(data["t"]), np.atleast_1d(data["nees_pose"])
 
 
+def anees_at(series, times) -> np.ndarray:
+    """The average NEES over runs (ANEES) at each of ``times`` [s]: from each run its row
+    nearest that time (one value per run, so that the mean of R consistent runs is chi2_3 / R
+    distributed and :func:`~hybridslam.metrics.nees_band` ``(3, R)`` applies; averaging all a
+    run's rows inside a time bin would need a narrower band), the runs' non-finite values and
+    times past a run's end left out. ``series``: ``[(t, nees), ...]``, one pair per run."""
+    times = np.asarray(times, dtype=float)
+    sums, counts = np.zeros(times.size), np.zeros(times.size)
+    for t, nees in series:
+        hi = np.clip(np.searchsorted(t, times), 1, t.size - 1) if t.size > 1 else np.zeros(
+            times.size, dtype=np.int64)
+        lo = np.maximum(hi - 1, 0)
+        idx = np.where(np.abs(t[lo] - times) <= np.abs(t[hi] - times), lo, hi)
+        v = nees[idx]
+        ok = np.isfinite(v) & (times <= t[-1])
+        sums[ok] += v[ok]
+        counts[ok] += 1
+    with np.errstate(invalid="ignore"):
+        return sums / counts
+
+
 def fig_nees(path, g, bins: int = 60):
     series = {lab: [s for rs in g.runs[lab].values() for r in rs
                     if (s := _nees_series(r)) is not None] for lab in g.order}
@@ -126,21 +148,15 @@ def fig_nees(path, g, bins: int = 60):
     centres = 0.5 * (edges[:-1] + edges[1:])
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 4))
-    n_min = min(len(v) for v in series.values())
     for lab, v in series.items():
-        sums, counts = np.zeros(bins), np.zeros(bins)
-        for t, nees in v:
-            idx = np.clip(np.digitize(t, edges) - 1, 0, bins - 1)
-            ok = np.isfinite(nees)
-            np.add.at(sums, idx[ok], nees[ok])
-            np.add.at(counts, idx[ok], 1)
-        with np.errstate(invalid="ignore"):
-            ax.plot(centres, sums / counts, lw=1.2, label=f"{lab} ({len(v)} runs)")
-    lo, hi = nees_band(3, n_min)
-    ax.axhspan(lo, hi, color="green", alpha=0.15, label=f"95 % band, {n_min} runs")
+        ax.plot(centres, anees_at(v, centres), lw=1.2, label=f"{lab} ({len(v)} runs)")
+    # one band per number of runs among the labels (usually one): the band of R runs' average
+    for i, runs in enumerate(sorted({len(v) for v in series.values()})):
+        lo, hi = nees_band(3, runs)
+        ax.axhspan(lo, hi, color="green", alpha=0.15 / (1 + i), label=f"95 % band, {runs} runs")
     ax.set_yscale("log")
     ax.set_xlabel("time [s]")
-    ax.set_ylabel("pose NEES, mean over runs")
+    ax.set_ylabel("pose NEES, mean over runs (ANEES)")
     ax.legend(fontsize=7, ncol=2)
     ax.set_title(f"{g.name}: NEES over time", loc="left", fontsize=9)
     fig.tight_layout()

@@ -17,8 +17,11 @@ estimators' predictor and their outcome, with a sign test of how many conditions
 within-condition number answers the question on equal terms: on the same forest, does the more
 accurate (or the more consistent) estimator get there more safely?
 
-NEES enters as ``|log NEES - log 2|``, its distance from the value a consistent 2-D position
-estimate has (an NEES far below 2 is as wrong as one far above).
+NEES enters as ``|log NEES_med - log chi2_d.median|``: the distance of the run's median NEES
+over its steps from the median a consistent estimate has, ``2 ln 2 = 1.386`` for the 2-D
+position (``nees_position_median``; ``chi2_3.median = 2.366`` for the pose, the fallback). The
+median, not the mean 2, because the run's value is a median; an NEES far below it is as wrong as
+one far above.
 """
 
 from __future__ import annotations
@@ -41,21 +44,36 @@ OUTCOMES = ("goal_share", "collision_events", "contact_time_s", "min_clearance_m
 PREDICTORS = ("rmse_pose_m", "rmse_landmarks_m", "nees_inconsistency")
 
 
+# the median of chi-square with d degrees of freedom: a consistent run's median NEES
+CONSISTENT_MEDIAN = {"nees_position_median": float(stats.chi2.median(2)),
+                     "nees_pose_median": float(stats.chi2.median(3))}
+
+
+def nees_inconsistency(m: dict) -> float:
+    """``|log NEES_med - log chi2_d.median|`` of a run's metrics (position NEES, d = 2, else the
+    pose's, d = 3); NaN without a positive median NEES."""
+    for key, consistent in CONSISTENT_MEDIAN.items():
+        nees = m.get(key)
+        if nees is not None:
+            return abs(math.log(nees) - math.log(consistent)) if nees > 0 else math.nan
+    return math.nan
+
+
 def _value(m: dict, key: str) -> float:
     if key == "nees_inconsistency":
-        nees = m.get("nees_position_median", m.get("nees_pose_median"))
-        if nees is None or not nees > 0:
-            return math.nan
-        return abs(math.log(nees) - math.log(2.0))
+        return nees_inconsistency(m)
     v = m.get(key)
     return math.nan if v is None else float(v)
 
 
 def _condition(run) -> str:
-    """The run's condition: its overrides without the variant (and filter seed)."""
+    """The run's condition (one forest and noise seed, every estimator driving it): its
+    overrides without the variant (and filter seed); without overrides, its ``episode_key``
+    (the simulation's set-up with the seed; ``condition_key`` leaves the seed out, and would
+    pool every forest into one condition)."""
     keep = sorted(o for o in run.overrides
                   if o.split("=", 1)[0].lstrip("+") not in ("variant", "filter_seed"))
-    return " ".join(keep) or str(run.metrics.get("condition_key"))
+    return " ".join(keep) or str(run.metrics.get("episode_key"))
 
 
 def predictor_table(folders) -> list[dict]:
