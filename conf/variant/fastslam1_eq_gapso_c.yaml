@@ -1,12 +1,13 @@
-# FastSLAM 1.0 at the compute of GA-PSO-FastSLAM (corrected) (ga_pso_fastslam_c, M = 100, 406 us of
-# filter CPU time per control step): M = 2333, measured on physics webmap episodes (one loop,
-# tuning seeds 0 and 1) by `python benchmarks/equal_compute.py --counts 50 100 200 400 800
-# 1600 3200` (CPU time, numba kernels warmed up first; docs/benchmarks.md).
+# FastSLAM 1.0 at the compute of GA-PSO-FastSLAM (corrected) (ga_pso_fastslam_c, M = 100, 782 us of
+# filter CPU time per control step): M = 2257, measured on physics webmap episodes (one loop,
+# tuning seeds 0 and 1) on 2026-12-20 by `python benchmarks/equal_compute.py --rounds 2
+# --counts 50 100 200 400 800 1600 3200` (CPU time, one numba thread, kernels warmed up first;
+# docs/benchmarks.md).
 # resample_threshold: chosen on tuning seeds 0-29 (+experiment=tuning with variant=fastslam1, docs/results.md).
 defaults:
   - particle_filter_schema
   - _self_
 
 name: fastslam1_eq_gapso_c
-particles: 2333
+particles: 2257
 resample_threshold: 0.5

@@ -1,7 +1,8 @@
-# FastSLAM 2.0 at the compute of GA-PSO-FastSLAM (corrected) (ga_pso_fastslam_c, M = 100, 406 us of
-# filter CPU time per control step): M = 1068, measured on physics webmap episodes (one loop,
-# tuning seeds 0 and 1) by `python benchmarks/equal_compute.py --counts 50 100 200 400 800
-# 1600 3200` (CPU time, numba kernels warmed up first; docs/benchmarks.md).
+# FastSLAM 2.0 at the compute of GA-PSO-FastSLAM (corrected) (ga_pso_fastslam_c, M = 100, 782 us of
+# filter CPU time per control step): M = 658, measured on physics webmap episodes (one loop,
+# tuning seeds 0 and 1) on 2026-12-20 by `python benchmarks/equal_compute.py --rounds 2
+# --counts 50 100 200 400 800 1600 3200` (CPU time, one numba thread, kernels warmed up first;
+# docs/benchmarks.md).
 # resample_threshold: chosen on tuning seeds 0-29 (+experiment=tuning with variant=fastslam2, docs/results.md).
 defaults:
   - particle_filter_schema
@@ -9,5 +10,5 @@ defaults:
 
 name: fastslam2_eq_gapso_c
 proposal: fastslam2
-particles: 1068
+particles: 658
 resample_threshold: 0.5
