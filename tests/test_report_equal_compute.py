@@ -115,3 +115,19 @@ def test_calibrate_puts_each_partner_at_its_methods_time_in_these_runs(tmp_path,
     out = capsys.readouterr().out
     assert "| fastslam1_eq_rm | fastslam1_rm | 400 | 1.33 | 225 | 2 |" in out
     assert "| truth |" not in out  # the comparison itself is not printed
+
+
+def test_the_cpu_ratio_uses_the_episodes_the_accuracy_uses(tmp_path, capsys):
+    # the method also ran an episode its partner lacks, slowly: the row's time ratio must come
+    # from the shared episodes, like its accuracy, not from every run of either
+    for seed in range(4):
+        for v in ("fastslam1_rm", "fastslam1_eq_rm"):
+            if v == "fastslam1_eq_rm" and seed == 3:
+                continue
+            cpu = 1000.0 if seed == 3 else (100.0 if v == "fastslam1_rm" else 80.0)
+            _write(tmp_path / "runs", v, seed, 1.0 + seed + (v == "fastslam1_rm"),
+                   filter_seed=0, filter_cpu_us_per_step=cpu)
+    assert main([str(tmp_path / "runs")]) == 0
+    row = next(line for line in capsys.readouterr().out.splitlines() if "| truth |" in line)
+    cells = [c.strip() for c in row.split("|")]
+    assert cells[3] == "3" and cells[9] == "0.80"

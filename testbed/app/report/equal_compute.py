@@ -67,8 +67,10 @@ def partners(g: Group, method: str) -> dict[str, str]:
     return out
 
 
-def _runs(g: Group, label: str):
-    return [r for rs in g.runs[label].values() for r in rs]
+def _runs(g: Group, label: str, episodes=None):
+    """The label's runs, on ``episodes`` (episode keys) only when given."""
+    return [r for ep, rs in g.runs[label].items() if episodes is None or ep in episodes
+            for r in rs]
 
 
 def _median(runs, key) -> float:
@@ -77,9 +79,11 @@ def _median(runs, key) -> float:
     return float(np.median(vals)) if vals else math.nan
 
 
-def _cpu(g: Group, label: str) -> float:
-    """The label's mean filter CPU time per control step [us] (NaN where a run lacks it)."""
-    return float(np.mean([_value(r, "filter_cpu_us_per_step") for r in _runs(g, label)]))
+def _cpu(g: Group, label: str, episodes=None) -> float:
+    """The label's mean filter CPU time per control step [us] over its runs (on ``episodes``
+    only when given; NaN where a run lacks it)."""
+    return float(np.mean([_value(r, "filter_cpu_us_per_step")
+                          for r in _runs(g, label, episodes)]))
 
 
 def comparisons(g: Group, target: str | None = None) -> tuple[list[dict], list[dict]]:
@@ -89,10 +93,12 @@ def comparisons(g: Group, target: str | None = None) -> tuple[list[dict], list[d
     for method in (lab for lab in g.order if lab in SHORT):
         pair = partners(g, method)
         for partner in pair.values():
+            # accuracy and time on the episodes both ran, so that one ratio fits one row
             episodes = sorted(set(g.runs[method]) & set(g.runs[partner]))
             for metric, name in METRICS.items():
                 if not episodes or not all(math.isfinite(_value(r, metric))
-                                           for lab in (method, partner) for r in _runs(g, lab)):
+                                           for lab in (method, partner)
+                                           for r in _runs(g, lab, episodes)):
                     continue
                 a, _ = _per_episode(g.runs[method], episodes, metric)
                 b, _ = _per_episode(g.runs[partner], episodes, metric)
@@ -100,7 +106,8 @@ def comparisons(g: Group, target: str | None = None) -> tuple[list[dict], list[d
                              "metric": name, "n": len(episodes),
                              "method_mean": mean_margin(a), "partner_mean": mean_margin(b),
                              "better_on": int(np.sum(a < b)), "p": paired_wilcoxon(b, a),
-                             "cpu_ratio": _cpu(g, partner) / _cpu(g, method)})
+                             "cpu_ratio": (_cpu(g, partner, episodes)
+                                           / _cpu(g, method, episodes))})
         if pair:
             seen += [lab for lab in (method, *pair.values()) if lab not in seen]
     def truth(lab):
