@@ -55,7 +55,6 @@ relative), at least one step, time that advances when the steps have a duration,
 
 from __future__ import annotations
 
-import hashlib
 import json
 import os
 import zipfile
@@ -74,7 +73,7 @@ from .readings import (  # noqa: F401  (bounds of the readings, re-exported)
     MAX_TURN_RATE,
 )
 
-__all__ = ["Episode", "episode_sha256", "load_episode", "save_episode"]
+__all__ = ["Episode", "load_episode", "save_episode"]
 
 _REQUIRED = {
     "control_t": ((None,), np.floating),
@@ -446,24 +445,6 @@ def load_episode(path: str | os.PathLike, *, invalid_readings: str = "error") ->
     known = set(_REQUIRED) | set(_OPTIONAL)
     kw = {name: value for name, value in contents.items() if name in known}
     return cleaned_episode(kw, meta, invalid_readings, where=f"episode file '{path}'")
-
-
-def episode_sha256(ep: Episode) -> str:
-    """A SHA-256 hex digest of the episode's arrays, the same however the file was written.
-
-    The digest covers every set array field (:meth:`Episode.arrays`) in name order: its name,
-    its dtype in little-endian form, its shape and its C-ordered bytes (arrays are float64 or
-    int64 after :class:`Episode` normalised them). ``meta`` (free-form provenance) is left out,
-    so two recordings of the same data agree even if their provenance notes differ; the zip
-    compression of an ``.npz`` never enters.
-    """
-    h = hashlib.sha256()
-    for name, value in sorted(ep.arrays().items()):
-        arr = np.ascontiguousarray(value)
-        arr = arr.astype(arr.dtype.newbyteorder("<"), copy=False)
-        h.update(f"{name}|{arr.dtype.str}|{arr.shape}|".encode())
-        h.update(arr.tobytes())
-    return h.hexdigest()
 
 
 def cleaned_episode(arrays: Mapping[str, np.ndarray], meta: dict | None = None,

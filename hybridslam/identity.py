@@ -2,11 +2,15 @@
 
 Two hashes, both hexadecimal sha256 strings:
 
-- :func:`episode_sha256` hashes the episode's arrays: for every set field, in name order, its
-  name, canonical dtype (``<f8`` or ``<i8``), shape and little-endian bytes. The free-form
-  ``meta`` is left out, and so is the file's compression: an episode loaded from any ``.npz``
-  writing of the same arrays hashes the same. Two runs saw the same data exactly when their
-  ``episode_sha256`` agree; ``hybridslam-report`` pairs runs on nothing else.
+- :func:`episode_sha256` hashes what the filters read: for every set array field, in name
+  order, its name, canonical dtype (``<f8`` or ``<i8``), shape and little-endian bytes; then,
+  when some step was bridged, the per-step odometry variance factors that ``meta`` carries
+  (:func:`hybridslam.readings.episode_cov_scale`: the estimators read them, so two episodes
+  that differ only there are different data). The rest of ``meta`` (provenance) is left out,
+  and so is the file's compression: an episode loaded from any ``.npz`` writing of the same
+  arrays hashes the same. Two runs saw the same data exactly when their ``episode_sha256``
+  agree; ``hybridslam-report`` pairs runs on nothing else, and the posterior-reference cache
+  is keyed by it.
 - :func:`episode_key` hashes a plain mapping (the config that defines a simulation: world after
   loading, robot, sensor, noise, sim, controller, seed) together with a simulator version
   string. It names an episode *before* it is simulated, so that a cache can look it up; it is
@@ -27,12 +31,17 @@ from collections.abc import Mapping
 import numpy as np
 
 from .episode import Episode
+from .readings import episode_cov_scale
 
 __all__ = ["canonical_json", "episode_key", "episode_sha256"]
 
 
 def episode_sha256(episode: Episode) -> str:
-    """sha256 of the episode's arrays (names, canonical dtypes, shapes, bytes), meta aside.
+    """sha256 of the data the filters read: the arrays (names, canonical dtypes, shapes, bytes)
+    and the bridged steps' odometry variance factors, the rest of ``meta`` aside.
+
+    Episodes with no bridged step (an absent or empty ``meta["odometry_cov_scale"]``, all
+    factors 1) hash their arrays only, so adding the factors changed no earlier digest.
 
     Parameters
     ----------
@@ -45,11 +54,18 @@ def episode_sha256(episode: Episode) -> str:
     h = hashlib.sha256()
     arrays = episode.arrays()
     for name in sorted(arrays):
-        a = np.asarray(arrays[name])
-        a = np.ascontiguousarray(a, dtype=a.dtype.newbyteorder("<"))
-        h.update(f"{name}:{a.dtype.str}:{a.shape}".encode())
-        h.update(a.tobytes())
+        _update(h, name, arrays[name])
+    scale = episode_cov_scale(episode)
+    if scale is not None:
+        _update(h, "meta.odometry_cov_scale", scale)
     return h.hexdigest()
+
+
+def _update(h, name: str, value) -> None:
+    a = np.asarray(value)
+    a = np.ascontiguousarray(a, dtype=a.dtype.newbyteorder("<"))
+    h.update(f"{name}:{a.dtype.str}:{a.shape}".encode())
+    h.update(a.tobytes())
 
 
 def _plain(value):

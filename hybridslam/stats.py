@@ -78,9 +78,12 @@ def percentage_error(baseline, variant):
 def paired_wilcoxon(baseline, variant) -> float:
     """Two-sided p-value of the Wilcoxon signed-rank test on the paired ``baseline - variant``.
 
-    Uses :func:`scipy.stats.wilcoxon` (zero differences dropped, exact distribution for small
-    samples). All differences zero gives p = 1.0 (no evidence of a difference); a NaN in either
-    array gives NaN.
+    Uses :func:`scipy.stats.wilcoxon` (zero differences dropped). Its ``auto`` method (scipy >=
+    1.15) takes the exact null distribution for up to 50 distinct nonzero differences; with
+    ties or zeros, where that distribution no longer holds, all sign flips for up to 13
+    differences and the tie-corrected normal approximation beyond (scipy before 1.15 used the
+    exact distribution anyway, hence the floor in ``pyproject.toml``). All differences zero
+    gives p = 1.0 (no evidence of a difference); a NaN in either array gives NaN.
 
     Parameters
     ----------

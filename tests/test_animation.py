@@ -7,6 +7,7 @@ own reader (``rerun.chunk.RrdReader``).
 
 from __future__ import annotations
 
+import json
 import math
 import sys
 
@@ -16,8 +17,9 @@ from hydra import compose, initialize_config_dir
 from matplotlib import colormaps
 from PIL import Image
 
-from hybridslam.episode import episode_sha256, load_episode, save_episode
+from hybridslam.episode import load_episode, save_episode
 from hybridslam.errors import ConfigError
+from hybridslam.identity import episode_sha256
 from hybridslam.runner import run_filter, split_epochs
 from hybridslam.snapshots import SnapshotCollector
 from hybridslam.synthetic import simulate_episode, square_world
@@ -78,6 +80,10 @@ def test_animation_has_the_expected_frames_and_size(simple_run):
 @pytest.mark.sim
 def test_first_frame_shows_the_particle_cloud_at_the_start_pose(simple_run, tmp_path):
     scene = load_scene(simple_run)
+    # the scene (hybridslam-compare) and metrics.json (hybridslam-report) name the episode
+    # alike: they once came from two digest functions hashing different bytes
+    metrics = json.loads((simple_run / "metrics.json").read_text())
+    assert scene.episode_sha256 == metrics["episode_sha256"]
     start = load_episode(simple_run / "episode.npz").initial_pose
     # sampled from the initial belief N(start, (1 mm, 1 mm, 1 mrad)^2): within 6 sigma
     np.testing.assert_allclose(scene.snapshots["poses"][0], np.tile(start, (30, 1)), atol=6e-3)

@@ -44,6 +44,22 @@ def test_episode_sha256_ignores_compression_and_meta_but_not_data(tmp_path):
     assert episode_sha256(_episode(6)) != h
 
 
+def test_episode_sha256_sees_the_bridged_odometry_factors_the_filters_read():
+    # the estimators inflate a bridged step's odometry covariance by meta's factor, so the
+    # posterior reference (keyed by the digest) must not be shared across different factors
+    ep = _episode()
+    h = episode_sha256(ep)
+    ep.meta["odometry_cov_scale"] = []  # nothing bridged: the same data
+    assert episode_sha256(ep) == h
+    ep.meta["odometry_cov_scale"] = [[3, 4.0]]
+    bridged = episode_sha256(ep)
+    assert bridged != h
+    ep.meta["odometry_cov_scale"] = [[3, 9.0]]
+    assert episode_sha256(ep) not in (h, bridged)
+    ep.meta["odometry_cov_scale"] = [[4, 4.0]]
+    assert episode_sha256(ep) not in (h, bridged)
+
+
 def test_episode_key_is_canonical_and_sensitive():
     cfg = {"noise": {"v_std": 0.3}, "seed": 1, "world": {"landmarks": np.array([[1.0, 2.0]])}}
     same = {"world": {"landmarks": [[1.0, 2.0]]}, "seed": 1, "noise": {"v_std": 0.3}}

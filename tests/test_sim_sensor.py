@@ -6,7 +6,15 @@ import pytest
 from hybridslam.angles import wrap_angle
 from hybridslam.errors import ConfigError
 from testbed.sim.robot import RobotConfig
-from testbed.sim.sensor import SensorConfig, cylinder_centres, range_bearing, ray_angles, scan
+from testbed.sim.sensor import (
+    MIN_RANGE,
+    SensorConfig,
+    add_observation_noise,
+    cylinder_centres,
+    range_bearing,
+    ray_angles,
+    scan,
+)
 from testbed.sim.world import World
 from testbed.sim.worlds import load_world
 
@@ -91,6 +99,19 @@ def test_noise_residuals_have_the_configured_std(world):
 
 
 @pytest.mark.sim
+def test_noisy_ranges_near_the_sensor_stay_readable():
+    # a reading pushed below zero by its noise was clamped to exactly 0, a range with no
+    # bearing that the episode then refused
+    rng = np.random.default_rng(0)
+    near = np.full(2000, 0.3)
+    r, b = add_observation_noise(near, np.zeros(2000), 0.5, 0.01, rng)
+    assert (r == MIN_RANGE).sum() > 100 and r.min() == MIN_RANGE
+    far = np.linspace(5.0, 10.0, 50)
+    r_far, _ = add_observation_noise(far, np.zeros(50), 0.1, 0.01, np.random.default_rng(1))
+    noise = np.random.default_rng(1).standard_normal((2, 50))
+    np.testing.assert_array_equal(r_far, far + 0.1 * noise[0])  # far ranges untouched
+
+
 def test_rays_ignore_the_robots_own_links(world):
     # At wheel-centre height a full circle of rays crosses both wheels and the chassis.
     pose = world.robot_pose()

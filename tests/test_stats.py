@@ -54,6 +54,19 @@ def test_paired_wilcoxon():
         paired_wilcoxon(base, base[:10])
 
 
+def test_paired_wilcoxon_with_ties_leaves_the_exact_distribution():
+    # RMSEs rounded in a table, or runs that collapse to one answer, tie; the exact signed-rank
+    # distribution then no longer holds (it gave p = 0.00048 here against 0.0011)
+    d = np.array([1, 1, 1, 2, 2, -1, 3, 3, 3, 4, 4, -2, 5, 5, 6, 6, -3, 7, 7, 8.0])
+    n = d.size
+    ranks = sps.rankdata(np.abs(d))
+    t_plus = ranks[d > 0].sum()
+    _, counts = np.unique(np.abs(d), return_counts=True)
+    var = n * (n + 1) * (2 * n + 1) / 24 - (counts**3 - counts).sum() / 48
+    z = (t_plus - n * (n + 1) / 4) / np.sqrt(var)
+    assert paired_wilcoxon(d, np.zeros(n)) == pytest.approx(2 * sps.norm.sf(abs(z)), rel=1e-9)
+
+
 def test_summarize_rows():
     rng = np.random.default_rng(2)
     base = rng.uniform(1.0, 2.0, size=15)

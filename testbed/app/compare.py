@@ -7,7 +7,7 @@
 
 Each run directory needs its ``snapshots.npz`` (written by ``plots.animation=true`` or
 ``record.rerun=true``) and its ``episode.npz``. Runs whose episodes differ are refused: the
-episodes' digests (:func:`hybridslam.episode.episode_sha256`, computed from the arrays, so the
+episodes' digests (:func:`hybridslam.identity.episode_sha256`, computed from the arrays, so the
 files' compression does not matter) must agree. Errors are one line on stderr and exit 2.
 """
 

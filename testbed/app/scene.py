@@ -19,8 +19,9 @@ from pathlib import Path
 
 import numpy as np
 
-from hybridslam.episode import Episode, episode_sha256, load_episode
+from hybridslam.episode import Episode, load_episode
 from hybridslam.errors import ConfigError, EpisodeError
+from hybridslam.identity import episode_sha256
 from hybridslam.metrics import pose_nees, position_errors
 from hybridslam.runner import split_epochs
 
@@ -49,7 +50,7 @@ class RunScene:
     frame_t : (F,) time of each snapshot [s] (0 for the initial frame)
     landmarks : (N, 2) [m] true landmarks or None; waypoints : (W, 2) [m] or None
     obstacles, plans : see the module docstring
-    episode_sha256 : the episode's digest (:func:`hybridslam.episode.episode_sha256`)
+    episode_sha256 : the episode's digest (:func:`hybridslam.identity.episode_sha256`)
     """
 
     label: str

@@ -37,9 +37,10 @@ import numpy as np
 from hybridslam.angles import wrap_angle
 from hybridslam.checks import check_number, set_fields
 
+from .sensor import MIN_RANGE  # an outlier never reaches the sensor itself either
+
 __all__ = ["FaultConfig", "FaultInjector", "MIN_RANGE", "FAULT_STREAM"]
 
-MIN_RANGE = 0.05  # [m] an outlier never reaches the sensor itself (a range of 0 has no bearing)
 FAULT_STREAM = 2  # spawn key of the faults' random stream under SeedSequence(seed)
 
 

@@ -40,9 +40,14 @@ __all__ = [
     "rays_near_landmarks",
     "add_observation_noise",
     "scan",
+    "MIN_RANGE",
 ]
 
 ASSOCIATIONS = ("known", "unknown")
+
+#: [m] the smallest range a noisy reading keeps: a range of 0 has no bearing, and an episode
+#: refuses one (hybridslam.episode)
+MIN_RANGE = 0.05
 
 
 @dataclass(frozen=True)
@@ -133,11 +138,11 @@ def range_bearing(pose, points):
 
 
 def add_observation_noise(ranges, bearings, range_std, bearing_std, rng: np.random.Generator):
-    """Add Gaussian noise: ``range + N(0, range_std^2)`` (kept >= 0), ``bearing + N(0,
+    """Add Gaussian noise: ``range + N(0, range_std^2)`` (kept >= ``MIN_RANGE``), ``bearing + N(0,
     bearing_std^2)`` wrapped. Draws ``2 L`` normals whether or not the stds are zero, so that
     the random stream does not depend on the noise level."""
     noise = rng.standard_normal((2, ranges.shape[0]))
-    r = np.maximum(ranges + range_std * noise[0], 0.0)
+    r = np.maximum(ranges + range_std * noise[0], MIN_RANGE)
     b = wrap_angle(bearings + bearing_std * noise[1])
     return r, b
 
