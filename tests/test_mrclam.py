@@ -84,6 +84,21 @@ def test_tiny_steps_hold_each_command_over_the_following_interval(tiny):
     np.testing.assert_allclose(ep.observation_cov, np.diag(np.square(OBSERVATION_STD)))
 
 
+def test_tiny_split_at_measurements_ends_a_step_at_every_stamp(tiny):
+    ep, report = load_mrclam(tiny, 1, split_at_measurements=True)
+    # 10.05 splits the first interval (its command held on both parts); the file's two rows at
+    # 10.1 become one step, the later command held after it, as the zero-length step did
+    np.testing.assert_allclose(ep.control_t, [0.0, 0.05, 0.1, 0.3], atol=1e-6)
+    np.testing.assert_allclose(ep.control_dt, [0.0, 0.05, 0.05, 0.2], atol=1e-6)
+    np.testing.assert_allclose(ep.odometry, [[0.1, 0.0], [0.1, 0.0], [0.1, 0.0], [0.3, -0.5]])
+    np.testing.assert_array_equal(ep.obs_step, [1, 2, 3])
+    np.testing.assert_allclose(ep.obs_range, [2.0, 3.0, 6.0])
+    assert report.n_steps == 4 and ep.meta["split_at_measurements"] is True
+    # three quarters of the short arc from heading 3.1 to -3.1 (through pi)
+    np.testing.assert_allclose(ep.truth_pose[1, :2], [0.15, -0.3], atol=1e-6)
+    assert abs(wrap_angle(ep.truth_pose[1, 2] - (3.1 + 0.75 * (2 * np.pi - 6.2)))) < 1e-6
+
+
 def test_tiny_truth_is_interpolated_along_the_short_arc(tiny):
     ep, _ = load_mrclam(tiny, 1)
     # t=10.0 is halfway between heading 3.1 and -3.1: the short arc passes through pi.
@@ -212,6 +227,30 @@ def test_real_obs_step_is_the_last_step_at_or_before_the_measurement(robot1):
     assert np.all(ep.control_t[ep.obs_step] <= t)
     later = ep.obs_step + 1 < ep.n_steps
     assert np.all(t[later] < ep.control_t[ep.obs_step[later] + 1])
+
+
+@pytest.mark.mrclam
+def test_real_split_makes_each_measurement_at_its_own_stamp(robot1, mrclam_dir):
+    (ep, report), _, raw = robot1
+    split, split_report = load_mrclam(mrclam_dir, 1, duration_s=300.0, split_at_measurements=True)
+    m = raw.measurement
+    landmark_barcodes = [b for b, s in raw.barcode_to_subject.items() if 6 <= s <= 20]
+    keep = np.isin(m[:, 1], landmark_barcodes)
+    t = m[keep, 0] - report.t_ref_unix
+    t = t[(t >= 0) & (t <= ep.control_t[-1])]
+    np.testing.assert_allclose(split.control_t[split.obs_step], t, atol=1e-9)
+    assert np.max(t - ep.control_t[ep.obs_step]) > 0.5  # what the split mends
+    np.testing.assert_array_equal(split.obs_range, ep.obs_range)
+    # every odometry time stays a step time, and dead reckoning over the finer steps ends
+    # where the coarse one does: the same held commands, only integrated more finely
+    assert np.all(np.isin(np.unique(ep.control_t), split.control_t))
+    assert split_report.n_steps == split.n_steps > ep.n_steps
+    k = int(np.searchsorted(ep.control_t, 60.0))
+    j = int(np.searchsorted(split.control_t, ep.control_t[k - 1])) + 1
+    coarse = propagate_block(ep.initial_pose[None], ep.odometry[:k], ep.control_dt[:k])[-1, 0]
+    fine = propagate_block(split.initial_pose[None], split.odometry[:j], split.control_dt[:j])
+    assert np.hypot(*(fine[-1, 0, :2] - coarse[:2])) < 0.01
+    assert abs(wrap_angle(fine[-1, 0, 2] - coarse[2])) < 1e-9  # the heading integrates exactly
 
 
 @pytest.mark.mrclam

@@ -265,7 +265,7 @@ class MrclamOptions:
     dataset : N of the ``datasetN`` folder under ``path`` (unused when ``path`` is one)
     robot : 1-5
     start_s, duration_s, hide_ids, odometry_std, observation_std, time_shift_s,
-    gain_correction : see :func:`load_mrclam`
+    gain_correction, split_at_measurements : see :func:`load_mrclam`
     """
 
     path: str | None = None
@@ -278,6 +278,7 @@ class MrclamOptions:
     observation_std: tuple[float, float] = OBSERVATION_STD
     time_shift_s: float = 0.0
     gain_correction: tuple[float, float] = (1.0, 1.0)
+    split_at_measurements: bool = False
 
     def __post_init__(self):
         if isinstance(self.dataset, bool) or not isinstance(self.dataset, int):
@@ -317,6 +318,7 @@ def load_mrclam(
     observation_std=MrclamOptions.observation_std,
     time_shift_s: float = MrclamOptions.time_shift_s,
     gain_correction=MrclamOptions.gain_correction,
+    split_at_measurements: bool = MrclamOptions.split_at_measurements,
     invalid_readings: str = "error",
 ) -> tuple[Episode, LoadReport]:
     """Load one robot of one MRCLAM dataset folder as an :class:`~hybridslam.episode.Episode`.
@@ -336,6 +338,11 @@ def load_mrclam(
     time_shift_s : [s] added to odometry times; about +0.18 undoes the command's lead.
     gain_correction : ``(v, omega)`` factors applied to the odometry; about (0.94, 0.94) undoes
         the command's gains over seconds (measured true/command, see docs/datasets.md).
+    split_at_measurements : False (the default): a measurement belongs to the last odometry
+        step at or before its stamp, up to one odometry gap earlier (robot 1: 9 % of them more
+        than 0.05 s, 1 % more than 0.45 s, where the log pauses for about 1 s). True: a step
+        ends at every measurement stamp inside an odometry interval, the interval's held
+        command split between its parts, so each measurement is made at its own time.
 
     Returns
     -------
@@ -381,19 +388,25 @@ def load_mrclam(
             f"robot {robot} (truth span lasts {rel[-1]:.1f} s)"
         )
 
-    t_abs = rows[:, 0]
-    control_dt = np.concatenate([[0.0], np.diff(t_abs)])
-    odometry = np.vstack([rows[:1, 1:], rows[:-1, 1:]])  # zero-order hold
-    truth_pose = interpolate_pose(raw.groundtruth, t_abs)
-
     meas = raw.measurement
-    inside = (meas[:, 0] >= t_abs[0]) & (meas[:, 0] <= t_abs[-1])
+    inside = (meas[:, 0] >= rows[0, 0]) & (meas[:, 0] <= rows[-1, 0])
     subjects = np.array([raw.barcode_to_subject.get(int(b), -1) for b in meas[:, 1]], np.int64)
     is_robot = np.isin(subjects, ROBOT_SUBJECTS)
     is_landmark = np.isin(subjects, raw.landmark_ids)
     keep = inside & is_landmark
     obs_t = meas[keep, 0]
     obs_true_id = subjects[keep]
+
+    # zero-order hold: the step ending at t_abs[j] carries the command of the row before it
+    if split_at_measurements:
+        t_abs = np.union1d(rows[:, 0], obs_t)
+        held = np.searchsorted(rows[:, 0], t_abs[:-1], side="right") - 1
+        odometry = np.vstack([rows[:1, 1:], rows[held, 1:]])
+    else:
+        t_abs = rows[:, 0]
+        odometry = np.vstack([rows[:1, 1:], rows[:-1, 1:]])
+    control_dt = np.concatenate([[0.0], np.diff(t_abs)])
+    truth_pose = interpolate_pose(raw.groundtruth, t_abs)
     obs_step = np.searchsorted(t_abs, obs_t, side="right") - 1
 
     episode = cleaned_episode(dict(
@@ -422,6 +435,7 @@ def load_mrclam(
             "hide_ids": bool(hide_ids),
             "time_shift_s": float(time_shift_s),
             "gain_correction": gains.tolist(),
+            "split_at_measurements": bool(split_at_measurements),
             "landmark_id": "MRCLAM subject number (6-20)",
     }, invalid_readings, where=f"MRCLAM dataset '{os.path.abspath(root)}' robot {robot}")
     report = LoadReport(
