@@ -75,10 +75,14 @@ def test_simulation_key_covers_the_episode_config_only():
     assert key == simulation_key(build_settings(compose_cfg("world=simple", "variant=fastslam2",
                                                             "noise.filter_inflation=2")))
     for other in ("seed=1", "noise=high", "world.loops=2", "controller.speed=2.0",
-                  "sim.control_hz=20", "sensor.max_range=5"):
+                  "sim.control_hz=20", "sensor.max_range=5", "faults=harsh", "faults=kidnap"):
         assert simulation_key(build_settings(compose_cfg("world=simple", other))) != key, other
-    # the condition leaves the seed out
+    # the condition leaves the seed out, not the faults (a faulted episode was once served a
+    # clean one from the cache, and pooled with clean runs in the report)
     assert condition_key(build_settings(compose_cfg("world=simple", "seed=1"))) == condition_key(s)
+    assert condition_key(build_settings(compose_cfg("world=simple", "faults=slip"))) != \
+        condition_key(s)
+    assert simulation_key(build_settings(compose_cfg("world=simple", "faults=none"))) == key
 
 
 def test_cache_misses_on_absent_stale_or_corrupt_files(tmp_path):
@@ -153,7 +157,7 @@ def test_filter_seed_defaults_to_seed_and_changes_only_the_filter(tmp_path):
 
 
 @pytest.mark.sim
-def test_reference_runs_once_per_episode_and_is_shared(tmp_path, capsys):
+def test_reference_runs_once_per_episode_and_is_shared(tmp_path, capsys, monkeypatch):
     over = ["world=simple", "plots=false", "variant.particles=15", "cache=true",
             f"cache_dir={tmp_path / 'cache'}", "reference=true", "reference_particles=300"]
     a = run(compose_cfg(*over, "variant=fastslam1"), tmp_path / "a", over)
@@ -163,6 +167,13 @@ def test_reference_runs_once_per_episode_and_is_shared(tmp_path, capsys):
     assert 0.0 < a["rmse_pose_ref_m"] and a["rmse_pose_ref_m"] != b["rmse_pose_ref_m"]
     assert a["landmarks_ref_common"] == 3
     assert "reference: FastSLAM 1.0 x 300 (hit" in capsys.readouterr().out
+    # an edit of the filter's code makes a new key: the old code's reference is not served
+    from testbed.app import reference
+    version = reference.filter_code_version()
+    assert version == reference.filter_code_version() and version.count("+") == 2
+    monkeypatch.setattr(reference, "filter_code_version", lambda: version + "-edited")
+    c = run(compose_cfg(*over, "variant=fastslam1"), tmp_path / "c", over)
+    assert c["reference_cache"] == "miss"
 
 
 def test_reference_distances_are_zero_against_itself_and_measure_offsets():

@@ -199,3 +199,19 @@ def test_the_nees_figure_averages_one_row_per_run_so_its_band_holds():
     short = (np.array([0.0, 1.0, 2.0]), np.array([1.0, 10.0, 100.0]))
     np.testing.assert_array_equal(anees_at([short], [0.4, 0.6, 2.0, 2.5]),
                                   [1.0, 10.0, 100.0, np.nan])
+
+
+def test_a_run_is_labelled_by_its_marker_not_by_a_rewritten_hydra_folder(tmp_path):
+    # a resume refused because the sweep was relaunched in another order has already had
+    # Hydra rewrite .hydra/overrides.yaml of the folder; the run's own marker says what it is
+    _write(tmp_path / "runs", "fastslam1", 100, 1.0)
+    d = next((tmp_path / "runs").iterdir())
+    (d / ".hydra").mkdir()
+    (d / ".hydra" / "overrides.yaml").write_text("- seed=101\n- variant=fastslam1\n")
+    (d / "run_status.json").write_text(json.dumps(
+        {"status": "complete", "overrides": ["seed=100", "variant=fastslam1", "resume=true"]}))
+    (run,) = load_runs([tmp_path / "runs"])
+    assert run.overrides == ["seed=100", "variant=fastslam1"]  # run control left out
+    (d / "run_status.json").unlink()  # older runs without a marker: Hydra's file
+    (run,) = load_runs([tmp_path / "runs"])
+    assert run.overrides == ["seed=101", "variant=fastslam1"]

@@ -80,7 +80,9 @@ def simulation_config(s, with_seed: bool = True) -> dict:
 
     The world's ``source`` (a path) and ``generator`` (provenance of a random world, whose
     landmarks are included anyway) and ``sim.gui`` do not change the episode and are left out.
-    A navigation run (``task``) adds the task and the planner, which steer it.
+    A navigation run (``task``) adds the task and the planner, which steer it; active faults
+    (``faults``, which change the odometry, the scans and even the robot's pose) are added too,
+    so a clean run's key is what it was before faults existed.
 
     ``with_seed=False`` gives the *condition*: everything but the seeds, so that replicates
     pool. A random world (one with a ``generator``) is then its generator's parameters without
@@ -98,6 +100,8 @@ def simulation_config(s, with_seed: bool = True) -> dict:
     if getattr(s, "task", None) is not None:
         out["task"] = s.task
         out["planner"] = s.planner
+    if getattr(s, "faults", None) is not None:  # None unless a fault is active
+        out["faults"] = s.faults
     if with_seed:
         out["seed"] = s.seed
     return out

@@ -56,8 +56,9 @@ def navigation_results(nav: Navigator, sim, s) -> dict:
     w = s.world
     ep = sim.episode
     ref = reference_plans(nav, ep.initial_pose, w.landmarks, w.landmark_radius)
-    out = navigation_metrics(nav, ep.truth_pose, sim.contact_log, 1.0 / s.sim.control_hz,
-                             w.landmarks, w.landmark_radius, s.robot, s.task.goal_tolerance, ref)
+    out = navigation_metrics(nav, ep.initial_pose, ep.truth_pose, sim.contact_log,
+                             1.0 / s.sim.control_hz, w.landmarks, w.landmark_radius, s.robot,
+                             s.task.goal_tolerance, ref)
     out["robot_radius_m"] = nav.robot_radius
     out["_nav"] = {"navigator": nav, "reference": ref}
     return out

@@ -3,15 +3,19 @@
 :func:`reference_metrics` runs :func:`hybridslam.reference.reference_variant` (FastSLAM 1.0,
 ``reference_particles`` particles, seed ``reference_seed``) once per episode and assumed noise,
 caches its estimate beside the episode cache (``cache_dir/references/SHA[:2]/SHA.KEY.npz``,
-keyed by the episode's ``episode_sha256`` and the reference's spec, so every variant and filter
-seed of an episode shares it), and scores the run's estimate against it
-(:func:`hybridslam.reference.reference_distances`). Formulas and validity: ``docs/metrics.md``.
+keyed by the episode's ``episode_sha256``, the reference's spec and seed, and
+:func:`filter_code_version`, so every variant and filter seed of an episode shares it and an
+edit of the filter's code never serves a reference the old code computed), and scores the
+run's estimate against it (:func:`hybridslam.reference.reference_distances`). Formulas and
+validity: ``docs/metrics.md``.
 """
 
 from __future__ import annotations
 
 import hashlib
 import time
+from functools import lru_cache
+from importlib import metadata
 from pathlib import Path
 
 import numpy as np
@@ -25,7 +29,29 @@ from hybridslam.variants import run_variant
 from . import outputs
 from .cache import EpisodeCache, cache_root
 
-__all__ = ["reference_estimate", "reference_metrics"]
+__all__ = ["filter_code_version", "reference_estimate", "reference_metrics"]
+
+
+@lru_cache(maxsize=1)
+def filter_code_version() -> str:
+    """What computes a reference: the sha256 (16 hex digits) of the names and bytes of every
+    module of the ``hybridslam`` package, with the numpy and numba versions. Like the episode
+    cache's ``SIM_VERSION``, any edit (even a comment) makes a new key: a spurious miss costs
+    one reference run, a stale hit a wrong distance in every run that reads it."""
+    import hybridslam
+
+    root = Path(hybridslam.__file__).resolve().parent
+    h = hashlib.sha256()
+    for path in sorted(root.rglob("*.py")):
+        h.update(path.relative_to(root).as_posix().encode())
+        h.update(path.read_bytes())
+    versions = []
+    for package in ("numpy", "numba"):
+        try:
+            versions.append(f"{package}-{metadata.version(package)}")
+        except metadata.PackageNotFoundError:
+            versions.append(f"{package}-none")
+    return "+".join([h.hexdigest()[:16], *versions])
 
 
 def _load(path: Path, key: str):
@@ -47,7 +73,8 @@ def reference_estimate(episode, nominal_noise, particles: int, seed: int, use_ca
     spec["observation_cov"] = np.asarray(nominal_noise[1]).tolist()
     sha = episode_sha256(episode)
     key = hashlib.sha256(canonical_json({"episode_sha256": sha, "spec": spec,
-                                         "seed": int(seed)}).encode()).hexdigest()
+                                         "seed": int(seed),
+                                         "code": filter_code_version()}).encode()).hexdigest()
 
     def compute():
         t0 = time.perf_counter()

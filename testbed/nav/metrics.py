@@ -5,14 +5,19 @@
   radius, larger than the claim radius); ``goals_declared`` counts the navigator's claims;
   ``goal_share`` = reached / goals; ``time_to_goal_s`` [s] the simulated time of each claim
   (null for goals never claimed);
-  ``goal_errors_m`` the true distance at each claim.
+  ``goal_errors_m`` the true distance at each claim. A claim at ``t = k dt`` is made before
+  step ``k`` moves the robot, on the pose after step ``k - 1``: ``truth_pose[k - 1]``, or the
+  start pose when ``k = 0`` (``truth_pose[k]`` is the pose after step ``k``).
 - ``collision_events``: maximal runs of control steps in contact with a landmark (pybullet
   contact points); ``contact_time_s`` = steps in contact x dt.
 - ``min_clearance_m``: the smallest true distance between a cylinder's surface and the
-  robot's footprint rectangle (chassis and wheels) over the run; <= 0 is a touch.
-- ``path_length_m``: the true driven length; ``reference_path_length_m``: the same planner,
-  same budget, on the *true* map (every cylinder, no uncertainty) leg by leg from the start
-  through the goals; ``path_length_ratio`` = driven / reference over the legs completed.
+  robot's footprint over the run (:func:`footprint_clearance`: chassis box, wheels, caster);
+  <= 0 is a touch.
+- ``path_length_m``: the true driven length from the start pose; ``reference_path_length_m``:
+  the same planner, same budget, on the *true* map (every cylinder, no uncertainty) leg by leg
+  from the start through the goals; ``path_length_ratio`` = driven / reference over the legs
+  completed (null when a completed leg's reference plan is not exact: its length would not be
+  a shortest path's).
 - ``replans``, ``replans_by_reason``, ``planning_wall_s``, ``planning_wall_per_plan_s``.
 """
 
@@ -31,26 +36,47 @@ __all__ = ["footprint_clearance", "contact_events", "reference_plans", "navigati
 REFERENCE_SEED_OFFSET = 1_000_003  # the reference plans draw from their own seed stream
 
 
+def _box_distance(lx, ly, x0, x1, y0, y1):
+    """Distance from points (robot frame) to the axis-aligned box [x0, x1] x [y0, y1]."""
+    ex = np.maximum(np.maximum(x0 - lx, lx - x1), 0.0)
+    ey = np.maximum(np.maximum(y0 - ly, ly - y1), 0.0)
+    return np.hypot(ex, ey)
+
+
 def footprint_clearance(poses, centres, radius, robot) -> np.ndarray:
     """Per pose (K, 3): the smallest distance from a cylinder of ``radius`` at ``centres``
-    (N, 2) to the robot's footprint rectangle (x in [-rear, front], |y| <= half width incl.
-    wheels, robot frame) [m], (K,). ``inf`` without cylinders."""
+    (N, 2) to the robot's footprint seen from above [m], (K,). ``inf`` without cylinders.
+
+    The footprint (robot frame, base at the axle midpoint; :mod:`testbed.sim.robot`) is the
+    union of the chassis box (``x in [-rear, front]``, ``|y| <= chassis_width / 2``), the two
+    wheels (``|x| <= wheel_radius``, ``|y|`` within ``wheel_width / 2`` of ``track_width /
+    2``) and the caster sphere's disc (``caster_radius`` at ``x = -caster_offset``). The wheels
+    are wider than the chassis only over their own length, so one rectangle at the wheels'
+    width along the whole chassis would report a touch beside the rear overhang that is not
+    one.
+    """
     poses = np.asarray(poses, float).reshape(-1, 3)
     c = np.asarray(centres, float).reshape(-1, 2)
     if c.shape[0] == 0:
         return np.full(poses.shape[0], np.inf)
     rear = robot.caster_offset + 0.1
     front = robot.chassis_length - rear
-    half = robot.track_width / 2 + robot.wheel_width / 2
+    side = robot.chassis_width / 2
+    w_in = robot.track_width / 2 - robot.wheel_width / 2
+    w_out = robot.track_width / 2 + robot.wheel_width / 2
+    wr = robot.wheel_radius
     out = np.empty(poses.shape[0])
     for lo in range(0, poses.shape[0], 2048):  # chunks bound the (B, N) temporaries
         p = poses[lo:lo + 2048]
         cs, sn = np.cos(p[:, 2])[:, None], np.sin(p[:, 2])[:, None]
         dx, dy = c[None, :, 0] - p[:, None, 0], c[None, :, 1] - p[:, None, 1]
         lx, ly = cs * dx + sn * dy, -sn * dx + cs * dy  # centres in the robot frame
-        ex = np.maximum(np.maximum(-rear - lx, lx - front), 0.0)
-        ey = np.maximum(np.abs(ly) - half, 0.0)
-        out[lo:lo + 2048] = (np.hypot(ex, ey) - radius).min(axis=1)
+        d = np.minimum.reduce([
+            _box_distance(lx, ly, -rear, front, -side, side),
+            _box_distance(lx, np.abs(ly), -wr, wr, w_in, w_out),  # both wheels, by symmetry
+            np.maximum(np.hypot(lx + robot.caster_offset, ly) - robot.caster_radius, 0.0),
+        ])
+        out[lo:lo + 2048] = (d - radius).min(axis=1)
     return out
 
 
@@ -75,22 +101,25 @@ def reference_plans(navigator, start, landmarks, landmark_radius):
     return out
 
 
-def navigation_metrics(navigator, truth_pose, contact_log, dt, landmarks, landmark_radius,
-                       robot, tolerance, reference=None) -> dict:
-    """The metrics of the module docstring (JSON-friendly)."""
+def navigation_metrics(navigator, start, truth_pose, contact_log, dt, landmarks,
+                       landmark_radius, robot, tolerance, reference=None) -> dict:
+    """The metrics of the module docstring (JSON-friendly); ``start`` (3,) the pose before
+    the first step, ``truth_pose`` (K, 3) the true pose after each step."""
     truth = np.asarray(truth_pose, float).reshape(-1, 3)
+    # driven[k] is the true pose a claim at step k was made on
+    driven = np.vstack([np.asarray(start, float).reshape(1, 3), truth])
     goals = navigator.goals
     times = [None] * navigator.total
     errors = [None] * navigator.total
     reached = 0
     step_of = []
     for a in navigator.arrivals:
-        k = min(int(round(a.t / dt)), truth.shape[0] - 1) if truth.shape[0] else 0
-        err = float(np.hypot(*(truth[k, :2] - goals[a.goal]))) if truth.shape[0] else None
+        k = min(int(round(a.t / dt)), driven.shape[0] - 1)
+        err = float(np.hypot(*(driven[k, :2] - goals[a.goal])))
         times[a.goal], errors[a.goal] = float(a.t), err
-        reached += int(err is not None and err <= tolerance)
+        reached += int(err <= tolerance)
         step_of.append(k)
-    clearance = footprint_clearance(truth, landmarks, landmark_radius, robot)
+    clearance = footprint_clearance(driven, landmarks, landmark_radius, robot)
     log = np.asarray(contact_log, bool)
     reasons = Counter(p.reason for p in navigator.plans)
     out = {
@@ -104,7 +133,7 @@ def navigation_metrics(navigator, truth_pose, contact_log, dt, landmarks, landma
         "collision_events": contact_events(log),
         "contact_time_s": float(log.sum() * dt),
         "min_clearance_m": float(clearance.min()) if clearance.size else None,
-        "path_length_m": polyline_length(truth[:, :2]),
+        "path_length_m": polyline_length(driven[:, :2]),
         "replans": len(navigator.plans),
         "replans_by_reason": dict(sorted(reasons.items())),
         "plans_exact_share": (float(np.mean([p.exact for p in navigator.plans]))
@@ -118,10 +147,9 @@ def navigation_metrics(navigator, truth_pose, contact_log, dt, landmarks, landma
         ref_len = float(sum(r.length for r in reference))
         out["reference_path_length_m"] = ref_len
         out["reference_exact"] = bool(all(r.exact for r in reference))
-        if legs:
-            done_len = polyline_length(truth[: step_of[-1] + 1, :2])
+        out["path_length_ratio"] = None
+        if legs and all(r.exact for r in reference[:legs]):
+            done_len = polyline_length(driven[: step_of[-1] + 1, :2])
             ref_done = float(sum(r.length for r in reference[:legs]))
             out["path_length_ratio"] = done_len / ref_done if ref_done > 0 else None
-        else:
-            out["path_length_ratio"] = None
     return out

@@ -116,7 +116,10 @@ def load_runs(folders, status: JobStatus | None = None) -> list[Run]:
                     status.incomplete.append((path, m["status"],
                                               list(m.get("incomplete_reasons") or [])))
                 continue
-            runs.append(Run(path, m, _overrides(path.parent)))
+            # the marker's overrides (a refused resume has rewritten .hydra/ by then), without
+            # the run-control ones (resume=true, progress=...): they change no number
+            kept = [o for o in _job_overrides(path.parent) if not is_run_control(o)]
+            runs.append(Run(path, m, kept))
     if not runs:
         raise ReportError("no metrics.json below " + ", ".join(f"'{f}'" for f in folders)
                           + ": is it a hybridslam-run output?")
