@@ -10,7 +10,11 @@ import pytest
 from filterpy.kalman import ExtendedKalmanFilter
 
 from hybridslam.angles import wrap_angle
-from hybridslam.baselines.dead_reckoning import dead_reckoning, motion_covariance_path
+from hybridslam.baselines.dead_reckoning import (
+    dead_reckoning,
+    motion_covariance_path,
+    place_landmark,
+)
 from hybridslam.baselines.ekf_slam import (
     ekf_augment,
     ekf_compatibility,
@@ -26,6 +30,8 @@ from hybridslam.metrics import nees_band
 from hybridslam.models.motion import motion_jacobians, propagate_block
 from hybridslam.models.observation import (
     innovation,
+    inverse_observation,
+    inverse_observation_jacobian,
     observation_jacobians,
     predict_observation,
 )
@@ -354,3 +360,63 @@ def test_smoothing_keeps_its_estimate_when_gtsam_finds_the_graph_indeterminate(c
     assert np.all(np.isfinite(r.pose_mean)) and np.all(np.isfinite(r.landmark_mean))
     assert np.all(np.isnan(r.pose_cov)) and np.all(np.isnan(r.landmark_cov))
     assert evaluate(r, ep)["nees_pose_mean"] is None
+
+
+# --- dead reckoning's association: the pose error the landmark and the pose share ----------
+def _dr_pair(pose_k, P_k, z_k, pose, W, R):
+    from hybridslam.baselines.dead_reckoning import _placement, innovation_covariance
+
+    mean, Gx, sensor = _placement(pose_k, z_k, R)
+    Phi = np.eye(3)
+    Phi[0, 2], Phi[1, 2] = -(pose[1] - pose_k[1]), pose[0] - pose_k[0]
+    P = Phi @ P_k @ Phi.T + W
+    zp, S = innovation_covariance(pose, P, mean[None], pose_k[None], P_k[None], Gx[None],
+                                  sensor[None], R)
+    return mean, zp[0], S[0], P, Phi
+
+
+def test_dead_reckoning_innovation_covariance_matches_monte_carlo():
+    rng = np.random.default_rng(3)
+    R = np.diag([0.05**2, 0.01**2])
+    pose_k, truth_k = np.array([1.0, 2.0, 0.3]), np.array([1.0, 2.0, 0.3])
+    P_k = np.diag([0.04**2, 0.03**2, 0.01**2])
+    W = np.diag([0.02**2, 0.02**2, 0.004**2])
+    landmark = np.array([6.0, 5.0])
+    z_k = predict_observation(truth_k, landmark)
+    pose = np.array([4.0, 3.0, 1.1])  # where the robot is when it sees the landmark again
+    _, zp, S, P, Phi = _dr_pair(pose_k, P_k, z_k, pose, W, R)
+    n = 40000
+    e_k = rng.multivariate_normal(np.zeros(3), P_k, n)
+    v = rng.multivariate_normal(np.zeros(2), R, n)
+    r = rng.multivariate_normal(np.zeros(2), R, n)
+    w = rng.multivariate_normal(np.zeros(3), W, n)
+    # the estimate's errors: the landmark placed from the erroneous pose, the current pose the
+    # same error carried forward plus the odometry's since
+    m_hat = inverse_observation(truth_k + e_k, z_k + v)
+    x_hat = pose + e_k @ Phi.T + w
+    z = predict_observation(pose, landmark) + r
+    nu = z - predict_observation(x_hat, m_hat)
+    nu[:, 1] = wrap_angle(nu[:, 1])
+    sample = np.cov(nu.T)
+    np.testing.assert_allclose(sample, S, rtol=0.06, atol=1e-7)
+    # what the old gate used, the landmark's whole covariance plus the current pose's, is
+    # 1.7x too wide here
+    Hx, Hm = observation_jacobians(pose, landmark)
+    old = Hm @ (place_landmark(pose_k, P_k, z_k, R)[1]) @ Hm.T + Hx @ P @ Hx.T + R
+    assert np.trace(old) > 1.4 * np.trace(sample)
+
+
+def test_dead_reckoning_sees_the_pose_error_cancel_from_the_placement_pose():
+    # the review's case: pose std 1 m / 0.05 rad, a landmark at 10 m, a second one 2.5 m from
+    # it seen from the same pose. The double-counted pose error gated it in (d2 = 2.4)
+    R = np.diag([0.2**2, 0.02**2])
+    pose = np.array([0.0, 0.0, 0.0])
+    P = np.diag([1.0, 1.0, 0.05**2])
+    mean, zp, S, _, _ = _dr_pair(pose, P, np.array([10.0, 0.0]), pose, np.zeros((3, 3)), R)
+    Hx, Hm = observation_jacobians(pose, mean)
+    Gz = inverse_observation_jacobian(pose, np.array([10.0, 0.0]))
+    np.testing.assert_allclose(S, Hm @ Gz @ R @ Gz.T @ Hm.T + R, atol=1e-12)  # A = 0
+    other = np.array([10.0, 2.5])
+    nu = predict_observation(pose, other) - zp
+    d2 = nu @ np.linalg.solve(S, nu)
+    assert d2 > 50.0  # a distinct landmark, not a re-observation

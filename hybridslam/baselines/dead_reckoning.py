@@ -15,7 +15,16 @@ column differs from the identity, and ``u_k`` has no heading component), hence p
 The map: every landmark is placed once, from its first sighting, at the inverse observation
 ``g(x_k, z)`` with covariance ``Gx P_k Gx^T + Gz observation_cov Gz^T``, and never updated.
 With unknown association an observation is matched to a placed landmark by the rules of
-:mod:`hybridslam.association` (one hypothesis, no pruning), else placed as a new one.
+:mod:`hybridslam.association` (one hypothesis, no pruning), else placed as a new one. The pose
+error at placement (``e_k``) sits in both the landmark and the current pose (``e = Phi e_k +
+w``, ``Phi = I + [-(y - y_k), x - x_k, 0]^T e3^T``, ``W = P - Phi P_k Phi^T`` the odometry's
+since), so the innovation covariance keeps the cross terms (:func:`innovation_covariance`)::
+
+    S = A P_k A^T + Hx W Hx^T + Hm Gz R Gz^T Hm^T + R,      A = Hx Phi + Hm Gx
+
+Adding ``Hx P Hx^T`` to the landmark's whole covariance instead counts ``e_k`` twice, as if
+independent: the gate then widens with the unbounded ``P`` even for a landmark seen again a
+step after it was placed, where the pose error cancels (``A = 0``).
 """
 
 from __future__ import annotations
@@ -24,10 +33,16 @@ import time
 
 import numpy as np
 
-from ..association import compatibility, greedy_assign
+from ..association import greedy_assign
+from ..gating import pair_terms
 from ..gaussian import sandwich
 from ..models.motion import motion_jacobians, propagate_block
-from ..models.observation import inverse_observation, inverse_observation_jacobian
+from ..models.observation import (
+    inverse_observation,
+    inverse_observation_jacobian,
+    observation_jacobians,
+    predict_observation,
+)
 from ..readings import episode_cov_scale
 from .common import OnlineBaseline, associating_setup, scan_bounds
 
@@ -102,11 +117,42 @@ def dead_reckoning(initial_pose, odometry, dt, odometry_cov, initial_cov=None, c
 def place_landmark(pose, pose_cov, z, observation_cov):
     """The landmark (2,) [m] and covariance (2, 2) that observation ``z`` (2,) implies from a
     pose (3,) with covariance (3, 3)."""
-    mean = inverse_observation(pose, z)
+    mean, Gx, sensor_part = _placement(pose, z, observation_cov)
+    return mean, Gx @ pose_cov @ Gx.T + sensor_part
+
+
+def _placement(pose, z, observation_cov):
+    """The landmark (2,), its pose Jacobian ``Gx`` (2, 3) and the sensor's part of its
+    covariance ``Gz R Gz^T`` (2, 2)."""
     phi = pose[2] + z[1]
     Gx = np.array([[1.0, 0.0, -z[0] * np.sin(phi)], [0.0, 1.0, z[0] * np.cos(phi)]])
     Gz = inverse_observation_jacobian(pose, z)
-    return mean, Gx @ pose_cov @ Gx.T + Gz @ observation_cov @ Gz.T
+    return inverse_observation(pose, z), Gx, Gz @ observation_cov @ Gz.T
+
+
+def innovation_covariance(pose, pose_cov, means, anchors, anchor_covs, Gxs, sensor_parts,
+                          observation_cov):
+    """Predicted observations (N, 2) and innovation covariances ``S`` (N, 2, 2) of placed
+    landmarks seen from ``pose`` (3,) with covariance ``pose_cov`` (3, 3), keeping the pose
+    error they share (module docstring).
+
+    Parameters
+    ----------
+    means : (N, 2) [m]; anchors, anchor_covs : (N, 3), (N, 3, 3) the pose and its covariance
+        each landmark was placed from; Gxs : (N, 2, 3); sensor_parts : (N, 2, 2) ``Gz R Gz^T``
+    observation_cov : (2, 2) [m^2, rad^2]
+    """
+    n = means.shape[0]
+    x = np.broadcast_to(pose, (n, 3))
+    z_pred = predict_observation(x, means)
+    Hx, Hm = observation_jacobians(x, means)
+    Phi = np.broadcast_to(np.eye(3), (n, 3, 3)).copy()
+    Phi[:, 0, 2] = -(pose[1] - anchors[:, 1])
+    Phi[:, 1, 2] = pose[0] - anchors[:, 0]
+    A = Hx @ Phi + Hm @ Gxs
+    W = pose_cov - sandwich(Phi, anchor_covs)  # the odometry's error since the placement
+    S = sandwich(A, anchor_covs) + sandwich(Hx, W) + sandwich(Hm, sensor_parts)
+    return z_pred, S + observation_cov
 
 
 class OnlineDeadReckoning(OnlineBaseline):
@@ -127,6 +173,9 @@ class OnlineDeadReckoning(OnlineBaseline):
         self.means: list[np.ndarray] = []
         self.covs: list[np.ndarray] = []
         self.ids: list[int] = []
+        # per landmark, what the association needs: the placement's pose, covariance, Gx and
+        # sensor part (innovation_covariance)
+        self._anchors: list[tuple] = []
         self._slot_of_id: dict[int, int] = {}
 
     def _advance(self, odometry, dt, cov_scale):
@@ -145,10 +194,11 @@ class OnlineDeadReckoning(OnlineBaseline):
         return self._joined
 
     def _place(self, pose, pose_cov, z, key):
-        mean, cov = place_landmark(pose, pose_cov, z, self.observation_cov)
+        mean, Gx, sensor_part = _placement(pose, z, self.observation_cov)
         self.means.append(mean)
-        self.covs.append(cov)
+        self.covs.append(Gx @ pose_cov @ Gx.T + sensor_part)
         self.ids.append(key)
+        self._anchors.append((pose, pose_cov, Gx, sensor_part))
 
     def _observe(self, step, z, ids, rows):
         poses, pose_covs = self._path()
@@ -160,10 +210,17 @@ class OnlineDeadReckoning(OnlineBaseline):
                     self._place(pose, pose_cov, z[j], lid)
             return
         options, n = self.options, len(self.means)
-        mu = np.asarray(self.means).reshape(1, n, 2)
-        S = np.asarray(self.covs).reshape(1, n, 2, 2)
-        d2, ll = compatibility(pose[None], z, mu, S, np.ones((1, n), bool),
-                               self.observation_cov, pose_cov[None])
+        d2 = np.empty((1, len(z), n))
+        ll = np.empty_like(d2)
+        if n:
+            anchors, anchor_covs, Gxs, sensor_parts = (
+                np.asarray(a) for a in zip(*self._anchors, strict=True))
+            z_pred, S = innovation_covariance(pose, pose_cov, np.asarray(self.means), anchors,
+                                              anchor_covs, Gxs, sensor_parts,
+                                              self.observation_cov)
+            c = np.ascontiguousarray
+            pair_terms(c(z, dtype=float), c(z_pred[None]), c(S[None]),
+                       c(np.log(np.linalg.det(S))[None]), np.ones((1, n), bool), d2, ll)
         assigned = greedy_assign(ll, d2 <= options.gate_d2)[0]
         least = d2[0].min(axis=1) if n else np.full(len(z), np.inf)
         new = (assigned < 0) & (least > options.new_landmark_d2)
