@@ -15,9 +15,10 @@ from the raw field arrays (what :func:`hybridslam.episode.load_episode` reads fr
       previous valid row (zero-order hold; the first valid row for a leading gap), so that the
       step keeps its duration and the trajectory its length. The bridged reading is a guess,
       so its odometry covariance should be inflated: the factor on the variance of step ``k``
-      is ``1 + g_k``, where ``g_k`` is the number of consecutive bridged steps up to and
-      including ``k`` (a random walk in the velocity error: the longer the gap, the less the
-      held value is worth). :func:`clean_readings` returns these factors as
+      is ``1 + g_k``, where ``g_k`` is the number of steps from the reading held to ``k``:
+      the consecutive bridged steps up to and including ``k``, or for a leading gap those from
+      ``k`` to the first valid row (a random walk in the velocity error: the longer the gap,
+      the less the held value is worth). :func:`clean_readings` returns these factors as
       ``odometry_cov_scale`` (K,), 1 on valid steps.
 
 A reading is invalid when it is not finite or lies outside the physical bounds of
@@ -172,6 +173,9 @@ def clean_readings(arrays: Mapping[str, np.ndarray], policy: str = "error", *,
         odo = odo[prev]
         out["odometry"] = odo
         scale = bridge_inflation(bad_odo)
+        first = int(np.argmax(~bad_odo))
+        # a leading gap holds the reading *after* it: the farther back, the less it is worth
+        scale[:first] = 1.0 + (first - idx[:first])
     if np.any(bad_obs):
         keep = ~bad_obs
         for name in _OBS_FIELDS:

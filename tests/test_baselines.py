@@ -420,3 +420,21 @@ def test_dead_reckoning_sees_the_pose_error_cancel_from_the_placement_pose():
     nu = predict_observation(pose, other) - zp
     d2 = nu @ np.linalg.solve(S, nu)
     assert d2 > 50.0  # a distinct landmark, not a re-observation
+
+
+def test_the_smoothing_prior_reads_the_start_std_in_the_world_frame():
+    # gtsam's Pose2 prior error is in the body frame; initial_pose_std is the world's, as for
+    # every other estimator. At a heading of 0.7 rad an anisotropic std must be turned
+    from hybridslam.baselines.smoothing import _prior_noise
+
+    gtsam = import_gtsam()
+    x0 = np.array([2.0, -1.0, 0.7])
+    world = np.diag([0.5, 0.1, 0.02]) ** 2
+    graph = gtsam.NonlinearFactorGraph()
+    graph.add(gtsam.PriorFactorPose2(0, gtsam.Pose2(*x0), _prior_noise(gtsam, x0, world)))
+    values = gtsam.Values()
+    values.insert(0, gtsam.Pose2(*x0))
+    body = gtsam.Marginals(graph, values).marginalCovariance(0)
+    c, s = np.cos(0.7), np.sin(0.7)
+    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    np.testing.assert_allclose(turn @ body @ turn.T, world, atol=1e-12)

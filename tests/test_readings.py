@@ -167,3 +167,13 @@ def test_every_variant_runs_or_raises_the_project_error(data, variant, particles
             assert np.all(np.isfinite(values)), name
     assert result.pose_mean.shape == (episode.n_steps, 3)
     assert _finite_metrics(metrics), metrics
+
+
+def test_a_leading_gap_is_worth_less_the_farther_it_is_from_its_reading():
+    # a leading gap holds the first valid reading backwards: step 0 is the farthest from it
+    kw = _fields()
+    kw["odometry"][[0, 1, 2], 0] = np.nan
+    kw["odometry"][[6, 7], 0] = np.nan
+    out, scale, _ = clean_readings(kw, "drop")
+    np.testing.assert_array_equal(out["odometry"][:3], np.repeat(kw["odometry"][3:4], 3, 0))
+    np.testing.assert_array_equal(scale, [4, 3, 2, 1, 1, 1, 2, 3, 1, 1, 1, 1])

@@ -127,6 +127,19 @@ class SmoothingOptions:
 SMOOTHING_KEYS = frozenset(f.name for f in fields(SmoothingOptions))
 
 
+def _prior_noise(gtsam, x0, cov):
+    """The start pose's prior as gtsam's noise model. ``initial_pose_std`` is in the world
+    frame, as every estimator reads it; a ``Pose2`` prior's error is in the body frame, so an
+    anisotropic position std is turned by the start heading (an isotropic one is the same in
+    both frames and stays the diagonal model)."""
+    sigmas = np.maximum(np.sqrt(np.diag(cov)), _PRIOR_SIGMA)
+    if sigmas[0] == sigmas[1]:
+        return gtsam.noiseModel.Diagonal.Sigmas(sigmas)
+    c, s = np.cos(x0[2]), np.sin(x0[2])
+    turn = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return gtsam.noiseModel.Gaussian.Covariance(turn.T @ np.diag(sigmas**2) @ turn)
+
+
 def run_smoothing(episode, spec, seed: int = 0):
     """``kind: smoothing`` -> :class:`~hybridslam.result.RunResult` (see the module doc).
 
@@ -168,9 +181,7 @@ def run_smoothing(episode, spec, seed: int = 0):
 
     X, L = gtsam.symbol_shorthand.X, gtsam.symbol_shorthand.L
     prior = gtsam.PriorFactorPose2(X(0), gtsam.Pose2(*x0),
-                                   gtsam.noiseModel.Diagonal.Sigmas(np.maximum(
-                                       np.sqrt(np.diag(initial_pose_cov(spec, where))),
-                                       _PRIOR_SIGMA)))
+                                   _prior_noise(gtsam, x0, initial_pose_cov(spec, where)))
     # gtsam orders bearing before range
     br_noise = gtsam.noiseModel.Gaussian.Covariance(np.asarray(obs_cov)[::-1, ::-1].copy())
     slot_of_id: dict[int, int] = {}
