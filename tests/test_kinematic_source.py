@@ -51,7 +51,23 @@ def test_episode_follows_the_composed_world_sensor_noise_and_seed():
     assert 0 < short.n_observations < ep.n_observations
     hidden, _, _ = kinematic_episode(_settings(*KIN, "seed=3", "sensor=unknown_association",
                                              "variant.association=unknown"))
-    assert np.all(hidden.obs_id == -1) and np.array_equal(hidden.obs_true_id, ep.obs_true_id)
+    assert np.all(hidden.obs_id == -1)
+    # the same sightings, each scan in true-bearing order (as the physics sensor's), so the
+    # hidden ids cannot be read from landmark-row order
+    def pairs(e):
+        return sorted(zip(e.obs_step.tolist(), e.obs_true_id.tolist(), strict=True))
+
+    assert pairs(hidden) == pairs(ep)
+    from hybridslam.models.observation import predict_observation
+    row = {int(i): r for r, i in enumerate(s.world.landmark_ids)}
+
+    def true_bearings(e):
+        rows = np.array([row[int(i)] for i in e.obs_true_id])
+        return predict_observation(e.truth_pose[e.obs_step], s.world.landmarks[rows])[:, 1]
+
+    same_scan = np.diff(hidden.obs_step) == 0
+    assert np.all(np.diff(true_bearings(hidden))[same_scan] >= 0)
+    assert np.any(np.diff(true_bearings(ep))[np.diff(ep.obs_step) == 0] < 0)  # known: row order
     # zero noise: the odometry is the true command
     quiet, _, _ = kinematic_episode(_settings(*KIN, "seed=3", "noise=zero"))
     assert np.all(quiet.odometry[:, 0] == s.controller.speed)

@@ -177,6 +177,11 @@ def test_victoria_park_loader_on_a_hand_written_file(tmp_path):
         ("LANDMARK 3 9 x 1.0 0.4 0 0.4\n", "line 7: non-numeric"),
         ("LANDMARK 1 9 1.0 1.0 0.4 0 0.4\n", "line 7: LANDMARK from pose 1, but the current"),
         ("VERTEX2 4 0 0 0\n", "line 7: unknown tag 'VERTEX2'"),
+        # -1 would silently mean "unknown id" to the filters
+        ("LANDMARK 3 -1 1.0 1.0 0.4 0 0.4\n", "line 7: LANDMARK id -1 must be >= 0"),
+        ("LANDMARK 3 9 0.0 0.0 0.4 0 0.4\n", "line 7: LANDMARK seen at the sensor itself"),
+        ("LANDMARK 3 9 1.0 1.0 0.0 0 0.0\n", "line 7: LANDMARK variance v_xx must be positive"),
+        ("ODOMETRY 3 4 1.0 0.0 0.1 0.0 0 0 4e-06 0 4e-06\n", "line 7: ODOMETRY variances"),
     ],
 )
 def test_victoria_park_errors_name_file_and_line(tmp_path, line, message):

@@ -2,7 +2,9 @@
 # `area` [m] (centred on the origin) drawn from `seed`, min_separation [m] apart and clearance
 # [m] from the start (left edge, heading +x) and the n_goals goals that lead across the field.
 # Valid by construction: redrawn until a robot of diameter `passage` [m] can reach every goal
-# on the true map. The goals double as waypoints for task=waypoints.
+# on the true map. The goals double as waypoints for task=waypoints, but only the planned
+# passage is kept clear: a straight route between them can pass within a robot's half-width
+# of a trunk (0.55 m from a surface in the default forest), so use task=navigate here.
 kind: forest
 name: forest
 seed: 0

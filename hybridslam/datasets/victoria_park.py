@@ -20,18 +20,26 @@ counter.
 How the episode is built:
 
 * one control step per ``ODOMETRY`` line, of nominal length ``control_dt = 1`` s (the file has
-  no times), with ``v = sign(dx) hypot(dx, dy)`` and ``omega = dtheta``: the filters' midpoint
-  model then moves by the same distance and turn; its chord points ``dtheta / 2`` off the
-  heading where the file's points ``atan2(dy, dx)`` off, a lateral difference of at most 5 mm
-  per step in this file;
+  no times), with ``v = hypot(dx, dy)``, negative when ``dx < 0``, and ``omega = dtheta``:
+  the filters' midpoint model then moves by the same distance and turn; its chord points
+  ``dtheta / 2`` off the heading where the file's points ``atan2(dy, dx)`` off, a lateral
+  difference of at most 5 mm per step in this file;
 * ``LANDMARK`` lines become ``obs_range = hypot(lx, ly)``, ``obs_bearing = atan2(ly, lx)``,
   ``obs_id = l``, after the step that ended at pose ``i`` (sightings from pose 0, before any
   step, get a zero-length step 0 with zero odometry);
 * ``initial_pose = (0, 0, 0)``; no truth fields;
 * ``odometry_cov = diag(mean c_xx, mean c_tt)`` [(m/s)^2, (rad/s)^2] per 1 s step;
-* ``observation_cov`` follows gtsam's own reading of these lines (``dataset.cpp``): the ``x-y``
-  variance ``v_xx`` is taken as the uncertainty at 10 m, so ``range std = sqrt(v_xx)`` and
-  ``bearing std = sqrt(v_xx / 10)`` (here 0.63 m and 0.2 rad), from the mean ``v_xx``.
+* ``observation_cov`` follows what gtsam's code does with these lines (``dataset.cpp``):
+  ``range std = sqrt(v_xx)`` and ``bearing std = sqrt(v_xx / 10)`` (here 0.63 m and 0.2 rad),
+  from the mean ``v_xx``. gtsam's comment there reads ``v_xx`` as the uncertainty at a range of
+  10 m, which would rather give ``sqrt(v_xx) / 10`` (0.063 rad, 3.2x tighter); the code's
+  figure is kept so that the smoothing reference is gtsam's own, and a run can override it
+  (``'variant.observation_cov=[...]'``).
+
+Each line is checked as it is read (:class:`~hybridslam.errors.DatasetError` naming the file
+and the line): the tag and the number of values, numbers that parse and are finite, the pose a
+line starts from, positive variances, a landmark id >= 0 (-1 would mean "unknown" to the
+filters) and a sighting away from the sensor (``(lx, ly) != (0, 0)``).
 """
 
 from __future__ import annotations
@@ -92,10 +100,22 @@ def _parse(path: str):
                     "(lines must follow the robot's path)"
                 )
             if tag == "ODOMETRY":
+                if values[3] <= 0 or values[8] <= 0:
+                    raise DatasetError(f"{where}: ODOMETRY variances c_xx and c_tt must be "
+                                       f"positive: {line.rstrip()!r}")
                 pose_of_step.append(b)
                 odometry.append(values[:3])
                 odo_cov.append((values[3], values[8]))
             else:
+                if b < 0:
+                    raise DatasetError(f"{where}: LANDMARK id {b} must be >= 0: "
+                                       f"{line.rstrip()!r}")
+                if values[0] == 0 and values[1] == 0:
+                    raise DatasetError(f"{where}: LANDMARK seen at the sensor itself (lx = ly "
+                                       f"= 0 has no bearing): {line.rstrip()!r}")
+                if values[2] <= 0:
+                    raise DatasetError(f"{where}: LANDMARK variance v_xx must be positive: "
+                                       f"{line.rstrip()!r}")
                 steps_done = len(pose_of_step) - 1
                 sightings.append((steps_done, b, values[0], values[1], values[2], values[4]))
     return odometry, odo_cov, sightings
@@ -126,7 +146,7 @@ def load_victoria_park(path: str | os.PathLike | None = None,
     if not odometry:
         raise DatasetError(f"Victoria Park file '{path}' holds no ODOMETRY line")
     odo = np.asarray(odometry, dtype=float)
-    v = np.sign(odo[:, 0]) * np.hypot(odo[:, 0], odo[:, 1])
+    v = np.where(odo[:, 0] < 0, -1.0, 1.0) * np.hypot(odo[:, 0], odo[:, 1])
     controls = np.column_stack([v, odo[:, 2]])
     dt = np.ones(len(controls))
     # columns: steps done when seen (step index + 1), landmark id, lx, ly, v_xx, v_yy

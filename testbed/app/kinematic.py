@@ -134,6 +134,7 @@ def kinematic_key(s) -> tuple[str, str]:
 def kinematic_episode(s):
     """``(episode, None, extra)`` of the run's kinematic episode (the shape of a simulation
     for :func:`testbed.app.cache.cached_simulation`)."""
+    from hybridslam.models.observation import predict_observation
     from hybridslam.synthetic import simulate_episode
 
     w, n = s.world, s.noise
@@ -148,6 +149,15 @@ def kinematic_episode(s):
         at_waypoint=s.controller.at_waypoint, odometry_std=(n.v_std, n.omega_std),
         observation_std=(n.range_std, n.bearing_std), initial_pose=w.start_pose,
         max_steps=max_steps)
+    if s.sensor.association != "known":
+        # the generator lists a scan's sightings by landmark row: hidden ids must not be
+        # readable from the order, so sort each scan by true bearing, as the physics sensor
+        z = predict_observation(episode.truth_pose[episode.obs_step],
+                                w.landmarks[episode.obs_true_id])
+        order = np.lexsort((z[:, 1], episode.obs_step))
+        episode = replace(episode, **{f: getattr(episode, f)[order] for f in
+                                      ("obs_step", "obs_range", "obs_bearing", "obs_id",
+                                       "obs_true_id")})
     # the generator numbers landmarks by row; the world may give them other ids
     true_id = w.landmark_ids[episode.obs_true_id]
     shown = true_id if s.sensor.association == "known" else np.full_like(true_id, -1)
