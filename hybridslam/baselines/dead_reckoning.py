@@ -198,7 +198,8 @@ class OnlineDeadReckoning(OnlineBaseline):
         self.means.append(mean)
         self.covs.append(Gx @ pose_cov @ Gx.T + sensor_part)
         self.ids.append(key)
-        self._anchors.append((pose, pose_cov, Gx, sensor_part))
+        # copies: a view would keep the whole joined path of that moment alive
+        self._anchors.append((pose.copy(), pose_cov.copy(), Gx, sensor_part))
 
     def _observe(self, step, z, ids, rows):
         poses, pose_covs = self._path()
