@@ -72,7 +72,7 @@ def test_the_path_ratio_needs_exact_reference_plans():
 def _brute_force_clearance(centre, radius):
     """Distance from a cylinder to a dense sampling of the footprint's parts (robot at the
     origin facing +x)."""
-    rear = ROBOT.caster_offset + 0.1
+    rear = ROBOT.chassis_rear
     front = ROBOT.chassis_length - rear
     g = np.linspace(0.0, 1.0, 401)
     parts = []

@@ -59,7 +59,7 @@ def footprint_clearance(poses, centres, radius, robot) -> np.ndarray:
     c = np.asarray(centres, float).reshape(-1, 2)
     if c.shape[0] == 0:
         return np.full(poses.shape[0], np.inf)
-    rear = robot.caster_offset + 0.1
+    rear = robot.chassis_rear
     front = robot.chassis_length - rear
     side = robot.chassis_width / 2
     w_in = robot.track_width / 2 - robot.wheel_width / 2

@@ -67,7 +67,7 @@ def inflate(ids, means, covs, landmark_radius: float, robot_r: float, k: float) 
 def robot_radius(robot) -> float:
     """Bounding circle of a :class:`testbed.sim.robot.RobotConfig` footprint about the axle
     midpoint [m]: the chassis corners and the wheels' outer edges."""
-    rear = robot.caster_offset + 0.1  # the chassis' rear overhang (testbed.sim.robot)
+    rear = robot.chassis_rear
     front = robot.chassis_length - rear
     half_w = robot.chassis_width / 2
     chassis = max(np.hypot(rear, half_w), np.hypot(front, half_w))

@@ -124,6 +124,11 @@ class RobotConfig:
         return self.track_width - self.wheel_width - 2 * _WHEEL_GAP
 
     @property
+    def chassis_rear(self) -> float:
+        """How far the chassis reaches behind the axle [m]: the caster plus its overhang."""
+        return self.caster_offset + _REAR_OVERHANG
+
+    @property
     def total_mass(self) -> float:
         """Chassis, wheels and caster [kg]."""
         return self.chassis_mass + 2 * self.wheel_mass + self.caster_mass
@@ -163,7 +168,7 @@ def diffbot_urdf(cfg: RobotConfig) -> str:
     """The URDF text of the robot described by ``cfg`` (see the module docstring)."""
     r = cfg.wheel_radius
     length, width, height = cfg.chassis_length, cfg.chassis_width, cfg.chassis_height
-    x0 = -(cfg.caster_offset + _REAR_OVERHANG)
+    x0 = -cfg.chassis_rear
     cx = x0 + length / 2
     cz = cfg.ground_clearance + height / 2 - r  # chassis centre relative to the axle
     m = cfg.chassis_mass
