@@ -30,6 +30,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..models.motion import block_pose_cov, grow_pose_covs, propagate, propagate_block
+from ..normals import standard_normal
 from .refined import refine_and_sample
 
 
@@ -92,7 +93,7 @@ class RefinedProposal:
         # one compiled pass over the particles (hybridslam.fastslam.refined); the normals are
         # drawn here, (M, 3, 1) as before, so the generator is consumed as it was
         p, epoch = ctx.particles, ctx.epoch
-        normals = ctx.rng.standard_normal((p.size, 3, 1))[..., 0]
+        normals = standard_normal(ctx.rng, (p.size, 3, 1))[..., 0]
         x, log_w = refine_and_sample(p.poses, p.pose_covs, epoch.z, epoch.mu, epoch.S,
                                      epoch.known, ctx.observation_cov, normals,
                                      epoch.prior_mean, epoch.prior_cov)

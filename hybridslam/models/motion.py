@@ -20,6 +20,7 @@ import numpy as np
 
 from ..angles import wrap, wrap_angle
 from ..compiled import ThreadedKernel, kernel, matmul_bt_into, matmul_into
+from ..normals import standard_normal
 
 
 def unicycle_step(poses, v, omega, dt):
@@ -130,7 +131,7 @@ def propagate(poses, odometry, dt, odometry_cov, rng, chol=None, cov_scale=None)
     b = odometry.shape[0]
     if chol is None:
         chol = np.linalg.cholesky(odometry_cov)
-    normals = rng.standard_normal((b, m, 2))
+    normals = standard_normal(rng, (b, m, 2))
     step_scale = _NO_SCALE if cov_scale is None else np.sqrt(
         np.ascontiguousarray(cov_scale, dtype=np.float64))
     if chol[1, 0] == 0.0:

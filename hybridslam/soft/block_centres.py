@@ -31,6 +31,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..angles import wrap_angle
+from ..normals import standard_normal
 
 CENTRE_KINDS = ("prior", "ga", "pso", "ga_pso")
 
@@ -38,7 +39,7 @@ CENTRE_KINDS = ("prior", "ga", "pso", "ga_pso")
 def prior_draws(target, pid, rng, n_draws):
     """(n_draws, n, L, 3) innovations from the motion prior along the reference chain."""
     chol = target.reference_chol(pid)  # (n, L, 3, 3)
-    eps = rng.standard_normal((n_draws,) + chol.shape[:-1])
+    eps = standard_normal(rng, (n_draws,) + chol.shape[:-1])
     d = np.einsum("nkij,ankj->anki", chol, eps)
     return np.where(target.free[:, None], d, 0.0)
 

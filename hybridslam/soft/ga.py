@@ -35,6 +35,7 @@ import numpy as np
 from ..angles import wrap_angle
 from ..checks import check_choice, check_int, check_number, set_fields
 from ..errors import ConfigError
+from ..normals import standard_normal
 from .options import check_common
 from .stage import Stage
 from .target import log_likelihood, log_prior, movable
@@ -59,7 +60,7 @@ def gaussian_mutation(poses, chol, scale, rate, rng: np.random.Generator):
     ``chol`` : (n, 3, 3) Cholesky factors of the motion-prior covariance.
     """
     hit = rng.random(poses.shape[0]) < rate
-    step = (chol @ rng.standard_normal(poses.shape)[..., None])[..., 0]
+    step = (chol @ standard_normal(rng, poses.shape)[..., None])[..., 0]
     out = poses.copy()
     out[hit] += scale * step[hit]
     out[hit, 2] = wrap_angle(out[hit, 2])

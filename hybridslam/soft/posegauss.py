@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..angles import wrap_angle
+from ..normals import standard_normal
 
 # pose covariances are floored so that factors exist after zero-length blocks
 POSE_JITTER = 1e-12 * np.eye(3)
@@ -86,6 +87,6 @@ def sample_pose_gaussian(mean, cov, rng: np.random.Generator, n=None):
     """Draws (M, 3), or (n, M, 3) with ``n``, of ``N(mean, cov)``, heading wrapped."""
     chol = np.linalg.cholesky(cov + POSE_JITTER)
     shape = mean.shape if n is None else (n,) + mean.shape
-    x = mean + (chol @ rng.standard_normal(shape)[..., None])[..., 0]
+    x = mean + (chol @ standard_normal(rng, shape)[..., None])[..., 0]
     x[..., 2] = wrap_angle(x[..., 2])
     return x
