@@ -15,7 +15,13 @@ import numba
 import numpy as np
 
 from .angles import wrap
-from .compiled import FIRST, ThreadedKernel, kernel
+from .compiled import ThreadedKernel, kernel
+
+
+# particles per partial sum of the second moments: they run over fixed slices of the
+# particles, whose sums are then added in slice order, so that the bits do not depend on the
+# thread count
+SLICE = 1024
 
 
 @ThreadedKernel
@@ -42,34 +48,51 @@ def _position_and_trig(poses, w, mean, sin, cos):
 
 
 @ThreadedKernel
-def _deviations(poses, w, mean, s, c, dev, dev_w):
-    # the circular mean heading of each set, then the deviations (heading wrapped) and the
-    # weighted ones, independent per (set, particle)
+def _second_moments(poses, w, s, c, mean, cov, partial):
+    # the circular mean heading of each set, then the six weighted second moments about the
+    # mean over (set, slice) jobs, independent of each other; the slices' sums are added per
+    # set in order, serially
     n_sets, m, _ = poses.shape
+    n_slices = partial.shape[1]
     for b in range(n_sets):
         mean[b, 2] = math.atan2(s[b], c[b])
-    if n_sets > 1:
-        for b in numba.prange(n_sets):
-            for i in range(m):
-                _deviation(poses, w, mean, b, i, dev, dev_w)
-    else:
-        for i in numba.prange(m):
-            _deviation(poses, w, mean, FIRST, i, dev, dev_w)
-
-
-@kernel
-def _deviation(poses, w, mean, b, i, dev, dev_w):
-    for u in range(3):
-        d = poses[b, i, u] - mean[b, u]
-        dev[b, i, u] = wrap(d) if u == 2 else d
-        dev_w[b, i, u] = dev[b, i, u] * w[i]
+    for job in numba.prange(n_sets * n_slices):
+        b, k = job // n_slices, job % n_slices
+        xx = xy = xt = yy = yt = tt = 0.0
+        for i in range(k * SLICE, min((k + 1) * SLICE, m)):
+            dx = poses[b, i, 0] - mean[b, 0]
+            dy = poses[b, i, 1] - mean[b, 1]
+            dt = wrap(poses[b, i, 2] - mean[b, 2])
+            wx, wy, wt = w[i] * dx, w[i] * dy, w[i] * dt
+            xx += wx * dx
+            xy += wx * dy
+            xt += wx * dt
+            yy += wy * dy
+            yt += wy * dt
+            tt += wt * dt
+        p = partial[b, k]
+        p[0], p[1], p[2], p[3], p[4], p[5] = xx, xy, xt, yy, yt, tt
+    sums = np.empty(6)
+    for b in range(n_sets):
+        for u in range(6):
+            acc = partial[b, 0, u]
+            for k in range(1, n_slices):
+                acc += partial[b, k, u]
+            sums[u] = acc
+        cov[b, 0, 0], cov[b, 0, 1], cov[b, 0, 2] = sums[0], sums[1], sums[2]
+        cov[b, 1, 0], cov[b, 1, 1], cov[b, 1, 2] = sums[1], sums[3], sums[4]
+        cov[b, 2, 0], cov[b, 2, 1], cov[b, 2, 2] = sums[2], sums[4], sums[5]
 
 
 def pose_estimate(poses, weights, pose_covs=None):
     """Weighted mean and covariance of pose hypotheses.
 
-    Two compiled passes (mean position and trigonometry; deviations) around numpy's matrix
-    products for the weighted sums of the heading and of the covariance.
+    Two compiled passes around numpy's matrix-vector products for the weighted sums of the
+    heading's sine and cosine: the mean position and the trigonometry, then the circular mean
+    heading and the weighted second moments about the mean, summed over fixed slices of
+    :data:`SLICE` particles added in order (the same bits on any thread count). The mean
+    keeps the bits of the products it had since the golden set was recorded: a closed loop
+    steers by it, and would amplify any change of its last bit.
 
     Parameters
     ----------
@@ -94,10 +117,12 @@ def pose_estimate(poses, weights, pose_covs=None):
     # (a dot product for one set, a matrix-vector product for many: the same BLAS calls)
     s = trig[0].reshape(lead + (m,)) @ weights
     c = trig[1].reshape(lead + (m,)) @ weights
-    dev = np.empty((2, n, m, 3))  # deviations, weighted deviations
-    _deviations(work, flat, weights, mean, np.reshape(s, -1), np.reshape(c, -1), dev[0], dev[1])
-    cov = np.swapaxes(dev[1].reshape(poses.shape), -1, -2) @ dev[0].reshape(poses.shape)
+    cov = np.empty((n, 3, 3))
+    partial = np.empty((n, max(1, -(-m // SLICE)), 6))
+    _second_moments(work, flat, weights, np.reshape(s, -1), np.reshape(c, -1), mean, cov,
+                    partial)
     mean = mean.reshape(lead + (3,))
+    cov = cov.reshape(lead + (3, 3))
     if pose_covs is not None:
         cov = cov + np.einsum("m,...mij->...ij", weights, pose_covs)
     return mean, cov

@@ -115,3 +115,26 @@ def test_map_estimate_empty_map():
     for mode in ("weighted", "best"):
         slots, mu, cov = map_estimate(means, covs, known, np.full(4, 0.25), mode)
         assert slots.shape == (0,) and mu.shape == (0, 2) and cov.shape == (0, 2, 2)
+
+
+def test_pose_estimate_over_many_slices_against_extended_precision():
+    # the second moments are summed over slices of estimates.SLICE particles: the result is
+    # the mixture covariance to round-off (against long-double sums)
+    from hybridslam.angles import wrap_angle
+    from hybridslam.estimates import SLICE
+
+    rng = np.random.default_rng(4)
+    m = 5 * SLICE + 17
+    poses = rng.normal(size=(3, m, 3)) * [2.0, 1.0, 0.8] + [10.0, -4.0, 3.0]
+    w = rng.dirichlet(np.ones(m))
+    mean, cov = pose_estimate(poses, w)
+    for b in range(3):
+        p = poses[b].astype(np.longdouble)
+        wl = w.astype(np.longdouble)
+        mx, my = (wl * p[:, 0]).sum(), (wl * p[:, 1]).sum()
+        mt = np.arctan2(float((wl * np.sin(p[:, 2])).sum()), float((wl * np.cos(p[:, 2])).sum()))
+        d = np.stack([p[:, 0] - mx, p[:, 1] - my,
+                      wrap_angle(poses[b, :, 2] - mt).astype(np.longdouble)], axis=1)
+        ref = np.einsum("m,mi,mj->ij", wl, d, d).astype(float)
+        np.testing.assert_allclose(mean[b], [float(mx), float(my), mt], rtol=1e-13)
+        np.testing.assert_allclose(cov[b], ref, rtol=1e-11, atol=1e-14)

@@ -57,10 +57,10 @@ def test_work_threshold_and_thread_count_choose_the_form(monkeypatch):
     assert not compiled.use_threads(10 * compiled.PARALLEL_WORK)
 
 
+@pytest.mark.parametrize("m", [257, 3 * 1024 + 5])  # one slice of the second moments, four
 @pytest.mark.parametrize("lead", [(), (5,)])
-def test_pose_estimate(threads, lead):
+def test_pose_estimate(threads, lead, m):
     rng = np.random.default_rng(1)
-    m = 257
     poses = rng.normal(size=lead + (m, 3)) * [3.0, 3.0, 2.5]
     w = rng.random(m)
     w /= w.sum()
