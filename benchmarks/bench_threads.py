@@ -4,6 +4,9 @@ the webmap under 1 ms per step).
 
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_threads.py \\
         --particles 10000 --rounds 3
+    # one thread count only, several rounds (interleaving thread counts disturbs each)
+    OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_threads.py \\
+        --particles 10000 --threads 2 --rounds 4
     # a recorded episode (e.g. a default run's episode.npz) through named variants at their
     # own particle count: physics episodes have long blocks, which reach the threshold at M = 100
     OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 python benchmarks/bench_threads.py \\
@@ -63,6 +66,8 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--particles", type=int, nargs="+", default=[10000])
     ap.add_argument("--rounds", type=int, default=3)
+    ap.add_argument("--threads", type=int, nargs="+", default=None,
+                    help="numba thread counts to time (default: 1 and the machine's)")
     ap.add_argument("--proposal", default="fastslam1")
     ap.add_argument("--episode", help="an episode file: time --variants on it instead")
     ap.add_argument("--variants", nargs="+", default=["fastslam1", "ga_pso_fastslam"])
@@ -75,7 +80,9 @@ def main(argv=None) -> int:
         return recorded(load_episode(args.episode), args.variants, args.rounds)
     ep = episodes(quick=True)[35]
     top = numba.config.NUMBA_NUM_THREADS
-    counts = sorted({1, top})
+    counts = sorted(set(args.threads)) if args.threads else sorted({1, top})
+    if counts[-1] > top:
+        raise SystemExit(f"bench_threads: --threads {counts[-1]} exceeds NUMBA_NUM_THREADS={top}")
     print(f"webmap, {ep.n_steps} steps, {args.proposal}, threads {counts} "
           f"(numba layer after the first threaded call)")
     # compile (or load) both forms before timing

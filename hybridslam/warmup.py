@@ -30,6 +30,7 @@ import numba
 import numpy as np
 
 from .compiled import forced_threads
+from .normals import fast_path_available
 
 # particles and control steps of the warm-up: enough for new landmarks, re-observations and
 # resampling (50 epochs); the kernels' types do not depend on either
@@ -44,14 +45,15 @@ def is_particle_filter(spec: Mapping) -> bool:
 
 def kernels_cached(spec: Mapping) -> bool:
     """Whether numba's cache holds fresh entries of the kernels that mark the variant ``spec``
-    (the landmark EKFs; FastSLAM 2.0's refined proposal; unknown association's gate). True as
-    well when the cache cannot be read (numba's cache layout is not public API): then nothing
-    is started, the safe side."""
+    (the landmark EKFs and the normals' ziggurat; FastSLAM 2.0's refined proposal; unknown
+    association's gate). True as well when the cache cannot be read (numba's cache layout is
+    not public API): then nothing is started, the safe side."""
     from .fastslam.refined import _refine
     from .gating import gate_and_assign
     from .landmarks import _landmark_ekfs
     from .models.motion import _block_path
-    marks = [_landmark_ekfs.serial]
+    from .normals import _decode
+    marks = [_landmark_ekfs.serial, _decode]
     if numba.get_num_threads() > 1:
         marks.append(_block_path.threaded)
     if spec.get("proposal") == "fastslam2":
@@ -77,6 +79,9 @@ def warm_up(spec: Mapping) -> None:
     spec["particles"] = WARM_PARTICLES
     spec["record_weights"] = False
     run_variant(episode, spec, seed=0)
+    # the compiled ziggurat serves draws of 4096 normals or more (long blocks, large filters),
+    # which so few particles never make: its self-check compiles it
+    fast_path_available()
     if numba.get_num_threads() > 1:  # the threaded forms too: long blocks call them at any M
         with forced_threads(True):
             run_variant(episode, spec, seed=0)

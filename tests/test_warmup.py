@@ -23,7 +23,9 @@ SCRIPT = textwrap.dedent("""
     from hybridslam.synthetic import simulate_episode, square_world
     import numpy as np
 
-    spec = {"proposal": "fastslam1", "particles": 50}
+    # 300 particles: a block of 10 steps draws 6000 normals, past normals.FAST_FROM, so the
+    # compiled ziggurat must be in the cache too
+    spec = {"proposal": "fastslam1", "particles": 300}
     out = {"cold": kernels_cached(spec)}
     bad = CompileAhead({"proposal": "no_such_proposal"})
     out["bad_started"] = bad.started
