@@ -34,8 +34,8 @@ def main(argv=None) -> int:
     rng = np.random.default_rng(0)
     for n in args.sizes:
         reps = max(5, args.repeats * 20000 // max(n, 20000))
-        ref = best_ns(lambda: rng.standard_normal(n), n, reps)
-        ours = best_ns(lambda: standard_normal(rng, n), n, reps)
+        ref = best_ns(lambda n=n: rng.standard_normal(n), n, reps)
+        ours = best_ns(lambda n=n: standard_normal(rng, n), n, reps)
         print(f"| {n} | {ref:.1f} | {ours:.1f} | {ref / ours:.2f} |")
     return 0
 

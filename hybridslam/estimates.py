@@ -15,8 +15,7 @@ import numba
 import numpy as np
 
 from .angles import wrap
-from .compiled import ThreadedKernel, kernel
-
+from .compiled import ThreadedKernel
 
 # particles per partial sum of the second moments: they run over fixed slices of the
 # particles, whose sums are then added in slice order, so that the bits do not depend on the
@@ -48,7 +47,7 @@ def _position_and_trig(poses, w, mean, sin, cos):
 
 
 @ThreadedKernel
-def _second_moments(poses, w, s, c, mean, cov, partial):
+def _second_moments(poses, w, s, c, mean, cov, partial, slice_len):
     # the circular mean heading of each set, then the six weighted second moments about the
     # mean over (set, slice) jobs, independent of each other; the slices' sums are added per
     # set in order, serially
@@ -59,7 +58,7 @@ def _second_moments(poses, w, s, c, mean, cov, partial):
     for job in numba.prange(n_sets * n_slices):
         b, k = job // n_slices, job % n_slices
         xx = xy = xt = yy = yt = tt = 0.0
-        for i in range(k * SLICE, min((k + 1) * SLICE, m)):
+        for i in range(k * slice_len, min((k + 1) * slice_len, m)):
             dx = poses[b, i, 0] - mean[b, 0]
             dy = poses[b, i, 1] - mean[b, 1]
             dt = wrap(poses[b, i, 2] - mean[b, 2])
@@ -107,6 +106,13 @@ def pose_estimate(poses, weights, pose_covs=None):
     poses = np.ascontiguousarray(poses, dtype=np.float64)
     weights = np.ascontiguousarray(weights, dtype=np.float64)
     lead, m = poses.shape[:-2], poses.shape[-2]
+    if m == 0:
+        raise ValueError("pose_estimate: no particles (poses of shape "
+                         f"{poses.shape}): a weighted mean needs at least one")
+    if weights.shape != (m,):
+        raise ValueError(f"pose_estimate: weights of shape {weights.shape} for {m} particles")
+    if 0 in lead:  # no sets: the kernels index set 0
+        return np.zeros(lead + (3,)), np.zeros(lead + (3, 3))
     flat = poses.reshape((-1, m, 3))
     n = flat.shape[0]
     mean = np.empty((n, 3))
@@ -120,7 +126,7 @@ def pose_estimate(poses, weights, pose_covs=None):
     cov = np.empty((n, 3, 3))
     partial = np.empty((n, max(1, -(-m // SLICE)), 6))
     _second_moments(work, flat, weights, np.reshape(s, -1), np.reshape(c, -1), mean, cov,
-                    partial)
+                    partial, SLICE)
     mean = mean.reshape(lead + (3,))
     cov = cov.reshape(lead + (3, 3))
     if pose_covs is not None:

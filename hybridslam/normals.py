@@ -12,7 +12,7 @@ normal, with the 256-layer tables ``wi``, ``ki``, ``fi`` and the tail start ``r`
     i       = u & 0xff;  sign = (u >> 8) & 1;  a = (u >> 9) & (2^52 - 1)
     x       = a wi[i] (negated if sign)
     accept x                          if a < ki[i]          (98.5 % of the words)
-    tail    (i = 0): xx = -log1p(-U1) / r, yy = -log1p(-U2) until 2 yy > xx^2;
+    tail    (i = 0): xx = -(1/r) log1p(-U1), yy = -log1p(-U2) until 2 yy > xx^2;
             return +-(r + xx)
     wedge   (i > 0): accept x if (fi[i-1] - fi[i]) U + fi[i] < exp(-x^2 / 2), else start over
 
@@ -24,16 +24,24 @@ and keeps the words of a normal left unfinished for the next round: three or fou
 never a word too many.
 
 The tables are numba's port of numpy's (``numba.np.random._constants``, used by numba's own
-``Generator`` support). The fast path is taken only for bit generators whose ``random_raw``
-words are the words ``standard_normal`` reads (PCG64, PCG64DXSM, Philox, SFC64; not MT19937,
-whose raw words are 32-bit) and only after a self-check against numpy on first use; otherwise,
-and for small requests, numpy draws. Either way the numbers are numpy's
+``Generator`` support). The fast path is taken only for a plain ``numpy.random.Generator``
+over a bit generator whose ``random_raw`` words are the words ``standard_normal`` reads
+(PCG64, PCG64DXSM, Philox, SFC64; not MT19937, whose raw words are 32-bit), for a shape given
+as an int or a tuple of non-negative ints, and only once the tables' digest is the one this
+module was checked against and a sampled check against numpy passed, on first use in the
+process; otherwise, and for small requests, numpy draws. Either way the numbers are numpy's
 (``tests/test_normals.py`` compares 20 million draws bit for bit, rejections and tails
 included).
+
+One difference remains: numpy fills a request under the bit generator's lock, ours takes it
+once per round, so a generator shared by two threads may interleave their words differently
+(the numbers stay normal; the streams are not numpy's). The project gives every run its own
+generator.
 """
 
 from __future__ import annotations
 
+import hashlib
 import math
 
 import numpy as np
@@ -46,7 +54,11 @@ FAST_FROM = 4096
 # normals decoded per round at most: 256 KB of words and normals, well inside L2
 _SLICE = 16384
 
-_WORD_GENERATORS = ("PCG64", "PCG64DXSM", "Philox", "SFC64")
+_WORD_GENERATORS = (np.random.PCG64, np.random.PCG64DXSM, np.random.Philox, np.random.SFC64)
+# sha256 of the tables' bytes (ki as int64, wi, fi) and of r, 1/r as float64, as numba 0.68
+# ships them: a sampled check alone would miss most changes of ki and fi (a wrong threshold
+# is only seen where a draw falls between the two values)
+_TABLES_SHA256 = "be2df104f9983119c6286df9d3e96a4e2755b4d7c96f0c6cd115b9bc38a59d42"
 _TO_UNIT = 1.0 / 9007199254740992.0  # 2^-53
 
 try:  # numba's copy of numpy's ziggurat tables; not public API, hence the self-check
@@ -60,6 +72,14 @@ try:  # numba's copy of numpy's ziggurat tables; not public API, hence the self-
     _tables = _KI.shape == (256,) and _WI.shape == (256,) and _FI.shape == (256,)
 except (ImportError, AttributeError, TypeError, ValueError):
     _tables = False
+
+
+def tables_digest() -> str:
+    """sha256 of the ziggurat tables this module would use (hex)."""
+    h = hashlib.sha256()
+    for a in (_KI, _WI, _FI, np.array([_R, _INV_R])):
+        h.update(np.ascontiguousarray(a).tobytes())
+    return h.hexdigest()
 
 _checked: bool | None = None  # the self-check's verdict, once per process
 
@@ -143,11 +163,18 @@ def _self_check() -> bool:
     return bool(np.array_equal(ours.view(np.uint64), ref.view(np.uint64)))
 
 
+def tables_known() -> bool:
+    """Whether numba's tables are present and the ones this module was checked against (no
+    compilation: the compile-ahead check asks this before the kernel exists)."""
+    return bool(_tables) and tables_digest() == _TABLES_SHA256
+
+
 def fast_path_available() -> bool:
-    """Whether :func:`standard_normal` may use the compiled ziggurat in this process."""
+    """Whether :func:`standard_normal` may use the compiled ziggurat in this process (the
+    first call compiles it, or loads it from numba's cache, and runs the sampled check)."""
     global _checked
     if _checked is None:
-        _checked = bool(_tables) and _self_check()
+        _checked = tables_known() and _self_check()
     return _checked
 
 
@@ -163,14 +190,17 @@ def standard_normal(rng: np.random.Generator, shape) -> np.ndarray:
     -------
     float64 array of ``shape``.
     """
-    n = int(shape) if isinstance(shape, (int, np.integer)) else math.prod(shape)
-    if n < FAST_FROM:
+    if isinstance(shape, (int, np.integer)):
+        dims = (int(shape),)
+    elif isinstance(shape, tuple):
+        dims = shape
+    else:  # None, lists, arrays: numpy's own reading of them
+        return rng.standard_normal(shape)
+    n = math.prod(dims)
+    # numpy refuses a negative dimension before drawing anything, whatever the product
+    if n < FAST_FROM or min(dims) < 0 or type(rng) is not np.random.Generator:
         return rng.standard_normal(shape)
     bitgen = rng.bit_generator
-    if type(bitgen) not in _word_generators() or not fast_path_available():
+    if type(bitgen) not in _WORD_GENERATORS or not fast_path_available():
         return rng.standard_normal(shape)
-    return _fast_normals(bitgen, n).reshape(shape)
-
-
-def _word_generators() -> tuple:
-    return tuple(getattr(np.random, name) for name in _WORD_GENERATORS)
+    return _fast_normals(bitgen, n).reshape(dims)

@@ -30,7 +30,6 @@ import numba
 import numpy as np
 
 from .compiled import forced_threads
-from .normals import fast_path_available
 
 # particles and control steps of the warm-up: enough for new landmarks, re-observations and
 # resampling (50 epochs); the kernels' types do not depend on either
@@ -43,25 +42,34 @@ def is_particle_filter(spec: Mapping) -> bool:
     return estimator_kind(spec) == PARTICLE_FILTER
 
 
-def kernels_cached(spec: Mapping) -> bool:
-    """Whether numba's cache holds fresh entries of the kernels that mark the variant ``spec``
-    (the landmark EKFs and the normals' ziggurat; FastSLAM 2.0's refined proposal; unknown
-    association's gate). True as well when the cache cannot be read (numba's cache layout is
-    not public API): then nothing is started, the safe side."""
+def marking_kernels(spec: Mapping) -> list:
+    """The compiled kernels whose cache entries mark the variant ``spec`` as warm: the
+    landmark EKFs and the normals' ziggurat (where its tables are the known ones: otherwise
+    nothing compiles it); the threaded motion kernel where numba has threads; FastSLAM 2.0's
+    refined proposal; unknown association's gate."""
     from .fastslam.refined import _refine
     from .gating import gate_and_assign
     from .landmarks import _landmark_ekfs
     from .models.motion import _block_path
-    from .normals import _decode
-    marks = [_landmark_ekfs.serial, _decode]
+    from .normals import _decode, tables_known
+    marks = [_landmark_ekfs.serial]
+    if tables_known():
+        marks.append(_decode)
     if numba.get_num_threads() > 1:
         marks.append(_block_path.threaded)
     if spec.get("proposal") == "fastslam2":
         marks.append(_refine)
     if spec.get("association") == "unknown":
         marks.append(gate_and_assign)
+    return marks
+
+
+def kernels_cached(spec: Mapping) -> bool:
+    """Whether numba's cache holds fresh entries of every :func:`marking_kernels` of ``spec``.
+    True as well when the cache cannot be read (numba's cache layout is not public API): then
+    nothing is started, the safe side."""
     try:
-        return all(bool(k._cache._cache_file._load_index()) for k in marks)
+        return all(bool(k._cache._cache_file._load_index()) for k in marking_kernels(spec))
     except Exception:  # noqa: BLE001 - any change of numba's internals: assume warm
         return True
 
@@ -81,6 +89,7 @@ def warm_up(spec: Mapping) -> None:
     run_variant(episode, spec, seed=0)
     # the compiled ziggurat serves draws of 4096 normals or more (long blocks, large filters),
     # which so few particles never make: its self-check compiles it
+    from .normals import fast_path_available
     fast_path_available()
     if numba.get_num_threads() > 1:  # the threaded forms too: long blocks call them at any M
         with forced_threads(True):

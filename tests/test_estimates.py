@@ -138,3 +138,26 @@ def test_pose_estimate_over_many_slices_against_extended_precision():
         ref = np.einsum("m,mi,mj->ij", wl, d, d).astype(float)
         np.testing.assert_allclose(mean[b], [float(mx), float(my), mt], rtol=1e-13)
         np.testing.assert_allclose(cov[b], ref, rtol=1e-11, atol=1e-14)
+
+
+def test_pose_estimate_refuses_no_particles_and_accepts_no_sets():
+    with pytest.raises(ValueError, match="no particles"):
+        pose_estimate(np.zeros((4, 0, 3)), np.zeros(0))
+    with pytest.raises(ValueError, match="weights of shape"):
+        pose_estimate(np.zeros((5, 3)), np.ones(4) / 4)
+    mean, cov = pose_estimate(np.zeros((0, 5, 3)), np.ones(5) / 5)
+    assert mean.shape == (0, 3) and cov.shape == (0, 3, 3)
+
+
+def test_the_slice_length_is_read_at_every_call(monkeypatch):
+    # the kernel takes it as an argument: a compiled-in global would drop the particles
+    # beyond the first slices once SLICE is raised
+    from hybridslam import estimates
+
+    rng = np.random.default_rng(5)
+    poses = rng.normal(size=(3077, 3))
+    w = np.full(3077, 1 / 3077)
+    _, before = pose_estimate(poses, w)
+    monkeypatch.setattr(estimates, "SLICE", 4096)
+    _, after = pose_estimate(poses, w)
+    np.testing.assert_allclose(after, before, rtol=1e-12)

@@ -86,3 +86,44 @@ def test_the_self_check_catches_a_wrong_table(monkeypatch):
     wrong[17] = np.nextafter(wrong[17], 1.0)
     monkeypatch.setattr(normals, "_WI", wrong)
     assert not normals._self_check()
+
+
+def test_changed_tables_are_refused_by_their_digest(monkeypatch):
+    # a threshold of ki one lower changes only draws that fall between the two values: the
+    # sampled check would miss it, the digest does not
+    monkeypatch.setattr(normals, "_checked", None)
+    ki = normals._KI.copy()
+    ki[100] -= 1
+    monkeypatch.setattr(normals, "_KI", ki)
+    assert normals._self_check()  # the sampled check alone passes
+    assert not normals.tables_known() and not normals.fast_path_available()
+    ours, ref = _pair("PCG64", 8)
+    assert _same_bits(ref.standard_normal(10000), standard_normal(ours, 10000))
+
+
+def test_requests_numpy_reads_its_own_way_are_numpys(monkeypatch):
+    monkeypatch.setattr(normals, "_fast_normals", lambda *a: pytest.fail("fast path taken"))
+    ours, ref = _pair("PCG64", 9)
+    assert ref.standard_normal(None) == standard_normal(ours, None)  # a scalar
+    assert _same_bits(ref.standard_normal(np.array(5000)), standard_normal(ours, np.array(5000)))
+    assert _same_bits(ref.standard_normal([2, 3000]), standard_normal(ours, [2, 3000]))
+    legacy, legacy_ref = np.random.RandomState(1), np.random.RandomState(1)
+    assert _same_bits(legacy_ref.standard_normal(6000), standard_normal(legacy, 6000))
+
+    class Antithetic(np.random.Generator):
+        def standard_normal(self, size=None, dtype=np.float64, out=None):
+            return -super().standard_normal(size)
+
+    mine = Antithetic(np.random.PCG64(9))
+    assert _same_bits(-np.random.default_rng(9).standard_normal(6000),
+                      standard_normal(mine, 6000))
+    assert repr(ref.bit_generator.state) == repr(ours.bit_generator.state)
+
+
+def test_a_negative_dimension_is_refused_before_any_draw():
+    ours, ref = _pair("PCG64", 10)
+    for g in (ours, ref):
+        with pytest.raises(ValueError, match="negative dimensions"):
+            (standard_normal if g is ours else np.random.Generator.standard_normal)(
+                g, (-2, -5000))
+    assert repr(ref.bit_generator.state) == repr(ours.bit_generator.state)

@@ -74,3 +74,15 @@ def test_nothing_starts_when_disabled_or_for_a_baseline():
     assert not CompileAhead({"proposal": "fastslam1"}, enabled=False).started
     assert not CompileAhead({"kind": "ekf_slam"}).started
     assert CompileAhead({"kind": "ekf_slam"}).wait() == 0.0
+
+
+def test_the_ziggurat_marks_a_warm_cache_only_where_something_compiles_it(monkeypatch):
+    # with unknown tables the fast path never runs, nothing compiles the ziggurat, and a mark
+    # on it would start a warm-up on every run
+    from hybridslam import normals
+    from hybridslam.warmup import marking_kernels
+
+    spec = {"proposal": "fastslam1"}
+    assert normals._decode in marking_kernels(spec)
+    monkeypatch.setattr(normals, "_TABLES_SHA256", "0" * 64)
+    assert normals._decode not in marking_kernels(spec)
