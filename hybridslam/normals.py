@@ -81,6 +81,7 @@ def tables_digest() -> str:
         h.update(np.ascontiguousarray(a).tobytes())
     return h.hexdigest()
 
+
 _checked: bool | None = None  # the self-check's verdict, once per process
 
 
