@@ -176,6 +176,24 @@ def test_reference_runs_once_per_episode_and_is_shared(tmp_path, capsys, monkeyp
     assert c["reference_cache"] == "miss"
 
 
+@pytest.mark.sim
+def test_reference_runs_pool_independent_references_and_measure_their_error(tmp_path, capsys):
+    over = ["world=simple", "plots=false", "variant.particles=15", "cache=true",
+            f"cache_dir={tmp_path / 'cache'}", "reference=true", "reference_particles=300"]
+    one = run(compose_cfg(*over), tmp_path / "one", over)
+    two = run(compose_cfg(*over, "reference_runs=2"), tmp_path / "two", over)
+    # the first run (seed 0) is the single reference's, served from the cache
+    assert one["reference_cache"] == "miss" and two["reference_cache"] == "1 hit, 1 miss"
+    assert one["reference_runs"] == 1 and one["rmse_pose_post_m"] is None
+    assert two["reference_runs"] == 2 and two["rmse_pose_ref_m"] != one["rmse_pose_ref_m"]
+    assert two["reference_mc_pose_m"] > 0.0 and two["reference_mc_landmarks_m"] > 0.0
+    assert two["msd_pose_post_m2"] == pytest.approx(
+        two["rmse_pose_ref_m"] ** 2 - two["reference_mc_pose_m"] ** 2 / 2)
+    assert "2 runs, one run's Monte Carlo error" in capsys.readouterr().out
+    with pytest.raises(Exception, match="reference_runs"):
+        run(compose_cfg(*over, "reference_runs=0"), tmp_path / "zero", over)
+
+
 def test_reference_distances_are_zero_against_itself_and_measure_offsets():
     from hybridslam.reference import reference_distances
 

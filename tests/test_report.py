@@ -215,3 +215,14 @@ def test_a_run_is_labelled_by_its_marker_not_by_a_rewritten_hydra_folder(tmp_pat
     (d / "run_status.json").unlink()  # older runs without a marker: Hydra's file
     (run,) = load_runs([tmp_path / "runs"])
     assert run.overrides == ["seed=101", "variant=fastslam1"]
+
+
+def test_distances_to_different_posterior_references_are_never_pooled(tmp_path):
+    ref = {"rmse_pose_ref_m": 1.0, "reference_particles": 10000, "reference_seed": 0}
+    for seed in range(3):
+        _write(tmp_path / "runs", "fastslam1", seed, 1.0, **ref)
+        _write(tmp_path / "runs", "ga_fastslam", seed, 1.0, **ref, reference_runs=1)
+    assert len(build_groups(load_runs([tmp_path / "runs"]))) == 1    # runs=1 is the default
+    _write(tmp_path / "runs", "pso_fastslam", 0, 1.0, **ref, reference_runs=8)
+    with pytest.raises(ReportError, match=r"different posterior references .*pso_fastslam"):
+        build_groups(load_runs([tmp_path / "runs"]))

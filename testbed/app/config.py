@@ -226,6 +226,7 @@ class AppConfig:
     reference: bool = False
     reference_particles: int = 10_000
     reference_seed: int = 0
+    reference_runs: int = 1
 
 
 @dataclass(frozen=True)

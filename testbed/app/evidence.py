@@ -8,6 +8,7 @@ The app's options of this layer (``conf/config.yaml``)::
     reference: false           # the posterior reference (testbed.app.reference)
     reference_particles: 10000
     reference_seed: 0
+    reference_runs: 1          # R >= 2 pools R runs and measures the reference's own error
 
 :func:`identity_metrics` gives the keys every ``metrics.json`` carries for the report:
 ``episode_sha256`` (the data the filter saw), ``episode_key`` (the config that made it; None
@@ -48,6 +49,7 @@ class EvidenceOptions:
     reference: bool
     reference_particles: int
     reference_seed: int
+    reference_runs: int
 
 
 def options(cfg, seed: int) -> EvidenceOptions:
@@ -64,6 +66,8 @@ def options(cfg, seed: int) -> EvidenceOptions:
                                       cfg.get("reference_particles", 10_000), lo=1),
         reference_seed=check_int("config", "reference_seed", cfg.get("reference_seed", 0),
                                  lo=0),
+        reference_runs=check_int("config", "reference_runs", cfg.get("reference_runs", 1),
+                                 lo=1),
     )
 
 

@@ -1,13 +1,14 @@
 """The posterior reference of a run (``reference=true``): a large FastSLAM 1.0 on the same episode.
 
 :func:`reference_metrics` runs :func:`hybridslam.reference.reference_variant` (FastSLAM 1.0,
-``reference_particles`` particles, seed ``reference_seed``) once per episode and assumed noise,
-caches its estimate beside the episode cache (``cache_dir/references/SHA[:2]/SHA.KEY.npz``,
-keyed by the episode's ``episode_sha256``, the reference's spec and seed, and
-:func:`filter_code_version`, so every variant and filter seed of an episode shares it and an
-edit of the filter's code never serves a reference the old code computed), and scores the
-run's estimate against it (:func:`hybridslam.reference.reference_distances`). Formulas and
-validity: ``docs/metrics.md``.
+``reference_particles`` particles; ``reference_runs`` runs, seeds ``reference_seed``,
+``reference_seed + 1``, ...) once per episode and assumed noise, caches each run's estimate
+beside the episode cache (``cache_dir/references/SHA[:2]/SHA.KEY.npz``, keyed by the episode's
+``episode_sha256``, the reference's spec and seed, and :func:`filter_code_version`, so every
+variant and filter seed of an episode shares it and an edit of the filter's code never serves
+a reference the old code computed), and scores the run's estimate against their pool
+(:func:`hybridslam.reference.posterior_distances`). Formulas and validity:
+``docs/metrics.md``.
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import numpy as np
 from hybridslam.errors import ConfigError
 from hybridslam.identity import canonical_json, episode_sha256
 from hybridslam.metrics import rmse_position
-from hybridslam.reference import reference_distances, reference_variant
+from hybridslam.reference import pool_references, posterior_distances, reference_variant
 from hybridslam.variants import run_variant
 
 from . import outputs
@@ -110,16 +111,22 @@ def reference_metrics(episode, result, nominal_noise, options, mode: str) -> dic
     if np.any(episode.obs_id < 0):
         raise ConfigError("reference=true runs FastSLAM 1.0 with known association, but this "
                           "episode hides the landmark ids (sensor.association=unknown)")
-    ref, status = reference_estimate(episode, nominal_noise, options.reference_particles,
-                                     options.reference_seed, options.cache, options.cache_dir)
-    out = reference_distances(result.pose_mean, result.landmark_ids, result.landmark_mean,
-                              ref["pose_mean"], ref["landmark_ids"], ref["landmark_mean"],
+    seeds = range(options.reference_seed, options.reference_seed + options.reference_runs)
+    refs, statuses = zip(*(reference_estimate(episode, nominal_noise,
+                                              options.reference_particles, seed,
+                                              options.cache, options.cache_dir)
+                           for seed in seeds), strict=True)
+    ref = pool_references([r["pose_mean"] for r in refs], [r["landmark_ids"] for r in refs],
+                          [r["landmark_mean"] for r in refs])
+    out = posterior_distances(result.pose_mean, result.landmark_ids, result.landmark_mean, ref,
                               bool(result.extras.get("ids_are_slots", False)))
+    status = (statuses[0] if len(set(statuses)) == 1
+              else ", ".join(f"{statuses.count(k)} {k}" for k in sorted(set(statuses))))
     out.update({"reference_particles": int(options.reference_particles),
                 "reference_seed": int(options.reference_seed), "reference_cache": status,
-                "reference_wall_s": float(ref["filter_wall_s"])})
+                "reference_wall_s": float(sum(float(r["filter_wall_s"]) for r in refs))})
     if episode.truth_pose is not None:
-        out["reference_rmse_pose_m"] = rmse_position(ref["pose_mean"], episode.truth_pose)
+        out["reference_rmse_pose_m"] = rmse_position(ref.pose, episode.truth_pose)
     return out
 
 
@@ -131,5 +138,9 @@ def describe(metrics: dict) -> str:
             f"({metrics['reference_cache']}, {metrics['reference_wall_s']:.1f} s); "
             f"rmse_pose_ref_m {metrics['rmse_pose_ref_m']:.3f}"
             + (f", reference's own rmse_pose_m {metrics['reference_rmse_pose_m']:.3f}"
-               if metrics.get("reference_rmse_pose_m") is not None else ""))
+               if metrics.get("reference_rmse_pose_m") is not None else "")
+            + (f"; {metrics['reference_runs']} runs, one run's Monte Carlo error "
+               f"{metrics['reference_mc_pose_m']:.3f}, rmse_pose_post_m "
+               f"{metrics['rmse_pose_post_m']:.3f}"
+               if metrics.get("reference_mc_pose_m") is not None else ""))
 

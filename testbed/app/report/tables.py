@@ -111,10 +111,19 @@ def pairing_id(m: dict) -> str:
     return m["episode_sha256"]
 
 
+def _reference_of(m: dict):
+    """What a run's ``*_ref_*`` distances were measured against, or None without them."""
+    if m.get("rmse_pose_ref_m") is None:
+        return None
+    return (m.get("reference_particles"), m.get("reference_seed"), m.get("reference_runs", 1))
+
+
 def build_groups(runs: list[Run]) -> list[Group]:
     """Runs by condition, label and episode; two runs of one label, episode and filter seed are
-    an error naming both."""
+    an error naming both, and so are two runs of one condition whose distances to the posterior
+    reference were measured against different references (particles, seed, runs)."""
     by_condition: dict = {}
+    references: dict = {}
     for run, label in zip(runs, labels(runs), strict=True):
         m = run.metrics
         cond = m.get("condition_key") or f"world:{m.get('world')}"
@@ -128,6 +137,15 @@ def build_groups(runs: list[Run]) -> list[Group]:
                 raise ReportError(f"two runs of {label} on one episode with filter seed {fs}: "
                                   f"'{other.path}' and '{run.path}'")
         episode_runs.append(run)
+        ref = _reference_of(m)
+        if ref is not None:
+            first = references.setdefault(cond, (ref, run))
+            if first[0] != ref:
+                raise ReportError(
+                    "two runs of one condition measured against different posterior references "
+                    f"(particles, seed, runs) {first[0]} in '{first[1].path}' and {ref} in "
+                    f"'{run.path}': their *_ref_* distances are not comparable; report them "
+                    "apart or rerun one with the other's reference_* settings")
     groups = sorted(by_condition.values(), key=lambda g: (g.name, str(g.condition)))
     names = defaultdict(int)
     for g in groups:
