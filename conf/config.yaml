@@ -33,7 +33,7 @@ defaults:
 #             is stored by its episode_key and loaded by every later run of that key (never
 #             for a closed loop); cache_dir null = $HYBRIDSLAM_CACHE_DIR or the user cache dir
 #   reference, reference_particles, reference_seed, reference_runs  the posterior reference
-#             (docs/metrics.md): FastSLAM 1.0 with many particles, once per episode; adds
+#             (docs/metrics.md): FastSLAM 1.0 with many particles, per episode; adds
 #             rmse_pose_ref_m and rmse_landmarks_ref_m. reference_runs R >= 2 pools R runs
 #             (seeds reference_seed ...) and adds the reference's own Monte Carlo error
 #             (reference_mc_pose_m) and the distances with it removed (rmse_pose_post_m)

@@ -23,7 +23,13 @@ under every distance. R independent runs of it (seeds ``s, s + 1, ...``) pooled 
 - an estimate independent of the runs has ``E|p_k - rbar_k|^2 = E|p_k - E r_k|^2 + E s2_k / R``,
   so ``msd_pose_post_m2 = 1/K sum_k (|p_k - rbar_k|^2 - s2_k / R)`` estimates the squared
   distance from the reference's expectation without bias (it can come out negative), and
-  ``rmse_pose_post_m = sqrt(max(msd, 0))``; the same for the landmarks over their ids.
+  ``rmse_pose_post_m = sqrt(max(msd, 0))``; the same for the landmarks over the ids the
+  estimate shares with the pool (``reference_mc_landmarks_m`` over all the pool's ids).
+
+A run whose filter seed is one of the reference seeds shares that reference run's first draws
+(the first step's motion noise of its first M particles); the streams part from the second
+step on, as the two draw different numbers of normals. Filter seeds apart from the reference
+seeds avoid even that.
 
 The reference's expectation is the posterior mean up to the large filter's own bias (order
 1/M, shared by every run of it): pooling removes the reference's variance, not that bias.
@@ -117,8 +123,9 @@ def posterior_distances(pose_mean, landmark_ids, landmark_mean, ref: PooledRefer
     Returns
     -------
     ``reference_distances``'s keys, ``reference_runs`` (R), and ``reference_mc_pose_m``,
-    ``msd_pose_post_m2``, ``rmse_pose_post_m`` with their ``landmarks`` forms (None when R = 1,
-    or, for the landmarks, when no id is shared).
+    ``msd_pose_post_m2``, ``rmse_pose_post_m`` with their ``landmarks`` forms (None when R = 1;
+    the landmarks' msd and rmse also when no id is shared, their Monte Carlo error when the
+    pool holds no landmark).
     """
     out = reference_distances(pose_mean, landmark_ids, landmark_mean, ref.pose,
                               ref.landmark_ids, ref.landmarks, ids_are_slots)
@@ -129,7 +136,11 @@ def posterior_distances(pose_mean, landmark_ids, landmark_mean, ref: PooledRefer
     if ref.runs < 2:
         return out
     d2 = np.sum((np.asarray(pose_mean, dtype=float)[:, :2] - ref.pose[:, :2]) ** 2, axis=1)
+    out["reference_mc_pose_m"] = float(np.sqrt(np.mean(ref.pose_var)))
     _post(out, "pose", d2, ref.pose_var, ref.runs)
+    if ref.landmark_var.size:
+        # the reference's own error over all its ids, whichever the estimate holds
+        out["reference_mc_landmarks_m"] = float(np.sqrt(np.mean(ref.landmark_var)))
     if out["landmarks_ref_common"]:
         common, i, j = np.intersect1d(np.asarray(landmark_ids), ref.landmark_ids,
                                       return_indices=True)
@@ -140,7 +151,6 @@ def posterior_distances(pose_mean, landmark_ids, landmark_mean, ref: PooledRefer
 
 def _post(out: dict, part: str, d2, var, runs: int) -> None:
     msd = float(np.mean(d2 - var / runs))
-    out[f"reference_mc_{part}_m"] = float(np.sqrt(np.mean(var)))
     out[f"msd_{part}_post_m2"] = msd
     out[f"rmse_{part}_post_m"] = float(np.sqrt(max(msd, 0.0)))
 

@@ -11,6 +11,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from hybridslam.episode import load_episode, save_episode
+from hybridslam.errors import ConfigError
 from hybridslam.identity import episode_key, episode_sha256
 from hybridslam.synthetic import simulate_episode, square_world
 from testbed.app.cache import EpisodeCache, cache_root, condition_key, simulation_key
@@ -190,7 +191,7 @@ def test_reference_runs_pool_independent_references_and_measure_their_error(tmp_
     assert two["msd_pose_post_m2"] == pytest.approx(
         two["rmse_pose_ref_m"] ** 2 - two["reference_mc_pose_m"] ** 2 / 2)
     assert "2 runs, one run's Monte Carlo error" in capsys.readouterr().out
-    with pytest.raises(Exception, match="reference_runs"):
+    with pytest.raises(ConfigError, match="reference_runs"):
         run(compose_cfg(*over, "reference_runs=0"), tmp_path / "zero", over)
 
 

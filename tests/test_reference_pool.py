@@ -28,6 +28,10 @@ def test_one_run_pools_to_itself_and_has_no_error_estimate():
     d = posterior_distances(est, ids, lm, ref)
     single = reference_distances(est, ids, lm, pose, ids, lm)
     assert d["rmse_pose_ref_m"] == single["rmse_pose_ref_m"]
+    part = reference_distances(est, ids[[2, 0]], lm[[2, 0]] + 1.0, pose, ids, lm)
+    d = posterior_distances(est, ids[[2, 0]], lm[[2, 0]] + 1.0, ref)
+    assert d["rmse_landmarks_ref_m"] == part["rmse_landmarks_ref_m"]
+    assert d["landmarks_ref_common"] == part["landmarks_ref_common"] == 2
     assert d["reference_runs"] == 1 and d["rmse_pose_post_m"] is None
     assert d["reference_mc_landmarks_m"] is None
 
@@ -73,3 +77,28 @@ def test_the_reference_variance_is_removed_without_bias():
         assert np.mean(mc) == pytest.approx(8.0, rel=0.05)
         # the naive distance to the pool is biased by the reference's own variance
         assert np.mean(raw) - 1.0 > 10 * se
+
+
+def test_each_landmark_loses_its_own_reference_variance_whatever_the_ids_order():
+    """Landmarks of different Monte Carlo spreads, references listing them in shuffled orders,
+    an estimate holding some of them and one the references lack: the landmark msd is unbiased
+    only if every landmark's variance is matched to its own distance."""
+    rng = np.random.default_rng(11)
+    ids = np.array([3, 8, 5, 1])
+    sd = np.array([0.1, 3.0, 0.5, 1.5])                  # per landmark, per coordinate
+    est_ids = np.array([5, 99, 8])                        # 99: no reference holds it
+    est_lm = np.array([[1.0, 0.0], [7.0, 7.0], [0.0, 2.0]])
+    truth_msd = np.mean([1.0, 4.0])                       # over ids 5 and 8
+    pose = np.zeros((5, 3))
+    msd, mc = [], []
+    for _ in range(2000):
+        orders = [rng.permutation(4) for _ in range(3)]
+        lms = [(rng.normal(0.0, 1.0, (4, 2)) * sd[:, None])[o] for o in orders]
+        ref = pool_references([pose] * 3, [ids[o] for o in orders], lms)
+        d = posterior_distances(pose, est_ids, est_lm, ref)
+        assert d["landmarks_ref_common"] == 2
+        msd.append(d["msd_landmarks_post_m2"])
+        mc.append(d["reference_mc_landmarks_m"] ** 2)
+    assert abs(np.mean(msd) - truth_msd) < 5 * np.std(msd) / np.sqrt(len(msd))
+    # one run's error over all the pool's ids: mean of 2 sd^2
+    assert np.mean(mc) == pytest.approx(np.mean(2 * sd ** 2), rel=0.05)

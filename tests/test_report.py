@@ -223,6 +223,8 @@ def test_distances_to_different_posterior_references_are_never_pooled(tmp_path):
         _write(tmp_path / "runs", "fastslam1", seed, 1.0, **ref)
         _write(tmp_path / "runs", "ga_fastslam", seed, 1.0, **ref, reference_runs=1)
     assert len(build_groups(load_runs([tmp_path / "runs"]))) == 1    # runs=1 is the default
+    _write(tmp_path / "runs", "dead_reckoning", 0, 9.0)            # no reference: never refused
+    assert len(build_groups(load_runs([tmp_path / "runs"]))) == 1
     _write(tmp_path / "runs", "pso_fastslam", 0, 1.0, **ref, reference_runs=8)
     with pytest.raises(ReportError, match=r"different posterior references .*pso_fastslam"):
         build_groups(load_runs([tmp_path / "runs"]))

@@ -137,7 +137,7 @@ def describe(metrics: dict) -> str:
     return (f"reference: FastSLAM 1.0 x {metrics['reference_particles']} "
             f"({metrics['reference_cache']}, {metrics['reference_wall_s']:.1f} s); "
             f"rmse_pose_ref_m {metrics['rmse_pose_ref_m']:.3f}"
-            + (f", reference's own rmse_pose_m {metrics['reference_rmse_pose_m']:.3f}"
+            + (f", reference's (pool's) own rmse_pose_m {metrics['reference_rmse_pose_m']:.3f}"
                if metrics.get("reference_rmse_pose_m") is not None else "")
             + (f"; {metrics['reference_runs']} runs, one run's Monte Carlo error "
                f"{metrics['reference_mc_pose_m']:.3f}, rmse_pose_post_m "

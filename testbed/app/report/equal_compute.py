@@ -12,14 +12,15 @@ averaged within an episode first), and every comparison uses the episodes the me
 partner share.
 
 For each method and metric (truth pose RMSE, the pose and landmark distances to the posterior
-reference where the runs have them, and to the posterior mean where the reference pooled
-several runs: ``reference_runs``, docs/metrics.md) the table gives the method's mean with its
-95 % t margin, each partner's, the paired two-sided Wilcoxon p of partner against method and
-the partner's filter CPU time as a multiple of the method's in these runs (above 1: the
-partner got more time than the method, and the row errs in its favour); a second table gives
-what each got: particles, filter CPU time per step, median NEES (median over runs of the
-runs' medians), final surviving ancestors. With ``--target LABEL`` (e.g. the smoothing optimum
-on recorded data) every row also gives the ratio of its truth RMSE mean to the target's.
+reference where the runs have them, and the squared distance to the posterior mean where the
+reference pooled several runs: ``reference_runs``, docs/metrics.md) the table gives the
+method's mean with its 95 % t margin, each partner's, the paired two-sided Wilcoxon p of
+partner against method and the partner's filter CPU time as a multiple of the method's in these
+runs (above 1: the partner got more time than the method, and the row errs in its favour); a
+second table gives what each got: particles, filter CPU time per step, median NEES (median over
+runs of the runs' medians), final surviving ancestors. With ``--target LABEL`` (e.g. the
+smoothing optimum on recorded data) every row also gives the ratio of its truth RMSE mean to
+the target's.
 
 With ``--calibrate`` it prints instead, for each partner, the particle count whose filter CPU
 time in *these* runs would have matched its method's: interpolated (:func:`count_at_time`)
@@ -52,8 +53,10 @@ SHORT = {"ga_fastslam": "ga", "pso_fastslam": "pso", "ga_pso_fastslam": "gapso",
 SUFFIXES = ("", "_dense", "_mrclam")
 METRICS = {"rmse_pose_m": "truth", "rmse_pose_ref_m": "reference",
            "rmse_landmarks_ref_m": "landmarks to reference",
-           # with reference_runs >= 2: the pooled reference's own variance removed
-           "rmse_pose_post_m": "posterior mean", "rmse_landmarks_post_m": "landmarks to posterior"}
+           # with reference_runs >= 2: the pooled reference's own variance removed; the
+           # squares, whose mean is unbiased (their roots are clipped at 0)
+           "msd_pose_post_m2": "posterior mean, squared [m^2]",
+           "msd_landmarks_post_m2": "landmarks to posterior, squared [m^2]"}
 
 
 def partners(g: Group, method: str) -> dict[str, str]:

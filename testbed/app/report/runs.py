@@ -27,6 +27,8 @@ REQUIRED = ("variant", "seed", "particles", "episode_sha256")
 #: metrics the report reads; each must be a number or null
 NUMERIC = ("rmse_pose_m", "rmse_landmarks_m", "rmse_pose_aligned_m", "rmse_landmarks_aligned_m",
            "rmse_pose_ref_m", "rmse_landmarks_ref_m", "reference_rmse_pose_m",
+           "msd_pose_post_m2", "msd_landmarks_post_m2", "rmse_pose_post_m",
+           "rmse_landmarks_post_m", "reference_mc_pose_m", "reference_mc_landmarks_m",
            "nees_pose_mean", "nees_pose_median", "neff_mean", "ancestors_final",
            "filter_us_per_step", "filter_cpu_us_per_step", "particles", "seed")
 
