@@ -228,3 +228,14 @@ def test_distances_to_different_posterior_references_are_never_pooled(tmp_path):
     _write(tmp_path / "runs", "pso_fastslam", 0, 1.0, **ref, reference_runs=8)
     with pytest.raises(ReportError, match=r"different posterior references .*pso_fastslam"):
         build_groups(load_runs([tmp_path / "runs"]))
+
+
+def test_a_key_some_runs_set_and_others_leave_at_default_splits_the_labels(tmp_path):
+    for seed in range(3):
+        _write(tmp_path / "a", "fastslam1", seed, 1.0)
+        _write(tmp_path / "b", "fastslam1", seed, 2.0)
+    for d in (tmp_path / "b").iterdir():
+        (d / ".hydra").mkdir()
+        (d / ".hydra" / "overrides.yaml").write_text("- variant.resample_threshold=0.5\n")
+    g = build_groups(load_runs([tmp_path / "a", tmp_path / "b"]))[0]
+    assert sorted(g.runs) == ["fastslam1", "fastslam1 resample_threshold=0.5"]

@@ -1,55 +1,62 @@
 """The posterior report on hand-written runs: the curve's power law recovered, each label's
-equivalent compute and worth, and what it refuses."""
+equivalent compute, its bootstrap range and worth, and what it leaves out and says so."""
 
 from __future__ import annotations
 
-import math
+import json
 
 import numpy as np
 import pytest
 from test_report import _write
 
-from testbed.app.report.posterior import main, placements
-from testbed.app.report.runs import ReportError, load_runs
+from testbed.app.report.posterior import curve_key, main, placements
+from testbed.app.report.runs import load_runs
 from testbed.app.report.tables import build_groups
 
 CURVE = ((100, 80.0), (400, 320.0), (1600, 1280.0))     # (M, CPU us per step)
+COMMON = {"reference_mc_pose_m": 1.1, "reference_runs": 8}
 
 
-def _sweep(root, curve=CURVE, others=(("hybrid", 400.0, 9.0),), scale=900.0, seed=5):
-    """Curve points msd = scale * cpu^-0.5 (1 % noise), 8 episodes x 2 filter seeds; each
-    other label at its ``cpu`` with msd ``msd`` exactly."""
+def _sweep(root, curve=CURVE, others=(), scale=900.0, seed=5, episodes=8, difficulty=None,
+           tag="fastslam1"):
+    """Curve points msd = scale * d_e * cpu^-0.5 (1 % noise), episodes x 2 filter seeds, d_e
+    the episode's difficulty (default 1); each other label ``(name, cpu, msd at d = 1,
+    episodes)`` at msd * d_e."""
     rng = np.random.default_rng(seed)
-    common = {"reference_mc_pose_m": 1.1, "reference_runs": 8}
+    d = np.ones(episodes) if difficulty is None else np.asarray(difficulty, float)
     for m, cpu in curve:
-        for ep in range(8):
+        for ep in range(episodes):
             for fs in range(2):
-                msd = scale * cpu ** -0.5 * (1 + 0.01 * rng.normal())
-                _write(root / f"m{m}", "fastslam1", ep, 1.0, filter_seed=fs, particles=m,
-                       msd_pose_post_m2=msd, filter_cpu_us_per_step=cpu, **common)
-    for name, cpu, msd in others:
-        for ep in range(8):
+                msd = scale * d[ep] * cpu ** -0.5 * (1 + 0.01 * rng.normal())
+                _write(root / f"{tag}-m{m}", "fastslam1", ep, 1.0, filter_seed=fs,
+                       particles=m, msd_pose_post_m2=msd, filter_cpu_us_per_step=cpu, **COMMON)
+    for name, cpu, msd, eps in others:
+        for ep in eps:
             for fs in range(2):
-                _write(root / name, name, ep, 1.0, filter_seed=fs, msd_pose_post_m2=msd,
-                       filter_cpu_us_per_step=cpu, **common)
+                _write(root / name, name, ep, 1.0, filter_seed=fs, msd_pose_post_m2=msd * d[ep],
+                       filter_cpu_us_per_step=cpu, **COMMON)
     return root
 
 
+def _placed(root, curve="fastslam1"):
+    return placements(build_groups(load_runs([root]))[0], curve)
+
+
 def test_the_curve_is_fitted_and_each_label_gets_the_compute_it_is_worth(tmp_path, capsys):
-    root = _sweep(tmp_path / "runs", others=(("hybrid", 400.0, 900 * 160.0 ** -0.5),
-                                            ("cheap", 40.0, 900 * 320.0 ** -0.5)))
-    g = build_groups(load_runs([root]))[0]
-    points, placed, (a, b) = placements(g, "fastslam1")
-    assert [p["particles"] for p in points] == [100, 400, 1600]
+    root = _sweep(tmp_path / "runs", others=(("hybrid", 400.0, 900 * 160.0 ** -0.5, range(8)),
+                                             ("cheap", 40.0, 900 * 320.0 ** -0.5, range(8))))
+    pl = _placed(root)
+    a, b = pl.fit
+    assert [p["particles"] for p in pl.points] == [100, 400, 1600]
     assert b == pytest.approx(-0.5, abs=0.02) and a == pytest.approx(900, rel=0.1)
-    by = {p["label"]: p for p in placed}
+    by = {p["label"]: p for p in pl.placed}
     # the hybrid is as close as the curve at 160 us, for 400 us: worth 0.4 of its cost
     assert by["hybrid"]["equivalent_cpu"] == pytest.approx(160, rel=0.05)
     assert by["hybrid"]["worth"] == pytest.approx(0.4, rel=0.05)
+    lo, hi = by["hybrid"]["equivalent_range"]
+    assert lo < by["hybrid"]["equivalent_cpu"] < hi and hi / lo < 1.2      # 1 % noise: narrow
     assert not by["hybrid"]["extrapolated"]
-    # a label better than the curve: worth 8x its cost
-    assert by["cheap"]["worth"] == pytest.approx(8.0, rel=0.05)
-    assert by["hybrid"]["n"] == 8 and math.isnan(by["hybrid"]["margin"]) is False
+    assert by["cheap"]["worth"] == pytest.approx(8.0, rel=0.05)             # better than the curve
     assert main([str(root), "--out", str(tmp_path / "fig")]) == 0
     out = capsys.readouterr().out
     assert "msd = " in out and "| hybrid | 8 | 100 | 400 |" in out
@@ -57,25 +64,73 @@ def test_the_curve_is_fitted_and_each_label_gets_the_compute_it_is_worth(tmp_pat
     assert (tmp_path / "fig" / "posterior_webmap.png").stat().st_size > 0
 
 
-def test_extrapolation_is_marked_and_a_label_off_the_curves_episodes_is_left_out(tmp_path,
-                                                                                 capsys):
-    root = _sweep(tmp_path / "runs", others=(("far", 100.0, 900 * 10000.0 ** -0.5),))
-    _write(root / "elsewhere", "other", 99, 1.0, msd_pose_post_m2=1.0,
-           filter_cpu_us_per_step=50.0, reference_mc_pose_m=1.1, reference_runs=8)
-    g = build_groups(load_runs([root]))[0]
-    _, placed, _ = placements(g, "fastslam1")
-    assert [p["label"] for p in placed] == ["far"] and placed[0]["extrapolated"]
-    assert main([str(root)]) == 0
-    assert "extrapolated" in capsys.readouterr().out
+def test_a_label_on_some_episodes_meets_the_curve_refitted_on_those(tmp_path):
+    """Episodes 0-3 ten times harder than 4-7; a label exactly on the curve at 320 us, run on
+    0-3 only, is worth 0.8 of its 400 us, and its range is narrow (paired bootstrap)."""
+    hard = [10.0] * 4 + [1.0] * 4
+    root = _sweep(tmp_path / "runs", difficulty=hard,
+                  others=(("hybrid", 400.0, 900 * 320.0 ** -0.5, range(4)),))
+    p = _placed(root).placed[0]
+    assert p["n"] == 4 and p["worth"] == pytest.approx(0.8, rel=0.05)
+    lo, hi = p["equivalent_range"]
+    assert lo < p["equivalent_cpu"] < hi and hi / lo < 1.3
 
 
-def test_no_curve_and_a_curve_through_zero_are_said_plainly(tmp_path, capsys):
-    root = _sweep(tmp_path / "one", curve=((100, 80.0),))
-    assert main([str(root)]) == 0
-    assert "no group with msd_pose_post_m2" in capsys.readouterr().out
-    # a curve point within the pool's own error (msd <= 0): no power law through it
-    bad = _sweep(tmp_path / "bad", scale=-1.0)
-    with pytest.raises(ReportError, match="msd <= 0"):
-        placements(build_groups(load_runs([bad]))[0], "fastslam1")
-    assert main([str(bad)]) == 2
-    assert "no power law" in capsys.readouterr().err
+def test_curves_of_other_settings_never_mix(tmp_path):
+    assert curve_key("fastslam1@300") == curve_key("fastslam1 particles=300") == "fastslam1"
+    assert curve_key("fastslam1 particles=300 resample_threshold=0.5") == \
+        "fastslam1 resample_threshold=0.5"
+    _sweep(tmp_path / "runs", others=(("hybrid", 400.0, 900 * 160.0 ** -0.5, range(8)),))
+    # the same variant at another setting, four times farther: another curve's labels
+    for m, cpu in CURVE:
+        for ep in range(8):
+            for fs in range(2):
+                d = tmp_path / "runs" / f"t-m{m}" / f"fastslam1-{ep}-{fs}-c1"
+                d.mkdir(parents=True)
+                m_ = {"variant": "fastslam1", "seed": ep, "filter_seed": fs, "particles": m,
+                      "world": "webmap", "episode_sha256": f"c1-episode-{ep}",
+                      "condition_key": "c1", "rmse_pose_m": 1.0,
+                      "msd_pose_post_m2": 3600 * cpu ** -0.5, "filter_cpu_us_per_step": cpu,
+                      **COMMON}
+                (d / "metrics.json").write_text(json.dumps(m_))
+                (d / ".hydra").mkdir()
+                (d / ".hydra" / "overrides.yaml").write_text(
+                    f"- variant.particles={m}\n- variant.resample_threshold=0.5\n")
+    pl = _placed(tmp_path / "runs")
+    assert len(pl.points) == 3 and pl.fit[0] == pytest.approx(900, rel=0.1)
+    other = _placed(tmp_path / "runs", "fastslam1 resample_threshold=0.5")
+    assert other.fit[0] == pytest.approx(3600, rel=1e-6)
+
+
+def test_what_is_left_out_is_said_and_the_rest_still_reported(tmp_path, capsys):
+    # one episode: no range; extrapolated beyond the curve
+    one = _sweep(tmp_path / "one", episodes=1,
+                 others=(("far", 100.0, 900 * 10000.0 ** -0.5, range(1)),))
+    p = _placed(one).placed[0]
+    assert p["extrapolated"] and np.isnan(p["equivalent_range"][0])
+    assert main([str(one)]) == 0
+    assert "range n/a) extrapolated" in capsys.readouterr().out
+    # a curve point within the pool's error is dropped with a note; the others still fit
+    bad = _sweep(tmp_path / "bad", curve=(*CURVE, (6400, 5120.0)),
+                 others=(("hybrid", 400.0, 900 * 160.0 ** -0.5, range(8)),))
+    for f in (tmp_path / "bad" / "fastslam1-m6400").glob("*/metrics.json"):
+        m = json.loads(f.read_text())
+        f.write_text(json.dumps({**m, "msd_pose_post_m2": -0.1}))
+    pl = _placed(bad)
+    assert len(pl.points) == 3 and "fastslam1@6400" in pl.notes[0]
+    assert pl.placed[0]["worth"] == pytest.approx(0.4, rel=0.05)
+    # a curve that does not fall: nothing placed, said
+    flat = _sweep(tmp_path / "flat", others=(("hybrid", 400.0, 1.0, range(8)),))
+    for f in (tmp_path / "flat" / "fastslam1-m1600").glob("*/metrics.json"):
+        m = json.loads(f.read_text())
+        f.write_text(json.dumps({**m, "msd_pose_post_m2": 1000.0}))
+    assert main([str(flat)]) == 0
+    out = capsys.readouterr().out
+    assert "does not fall with CPU time" in out and "| hybrid |" not in out
+    # no curve at all
+    assert main([str(_sweep(tmp_path / "single", curve=((100, 80.0),)))]) == 0
+    assert "fewer than two particle counts" in capsys.readouterr().out
+    (tmp_path / "file").write_text("x")
+    with pytest.raises(SystemExit):
+        main([str(one), "--out", str(tmp_path / "file")])
+    assert "is not a directory" in capsys.readouterr().err

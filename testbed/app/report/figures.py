@@ -10,9 +10,8 @@
 - ``study``: for a parameter study (labels ``VARIANT key=value`` with one numeric key), each
   RMSE against the parameter with error bars;
 - ``runs``: how the mean and its margin settle as episodes are added (in seed order);
-- ``pareto``: truth robot RMSE (and, where reported, the distances to the posterior reference
-  and to the posterior mean) against filter time per step, the Pareto front (no other variant
-  both faster and more accurate) joined by a line.
+- ``pareto``: truth (and reference) robot RMSE against filter time per step, the Pareto front
+  (no other variant both faster and more accurate) joined by a line.
 """
 
 from __future__ import annotations
@@ -252,7 +251,7 @@ def _front(x, y):
 
 
 def fig_pareto(path, g, rows):
-    metrics = [m for m in ("rmse_pose_m", "rmse_pose_ref_m", "rmse_pose_post_m") if _rows(rows, m)]
+    metrics = [m for m in ("rmse_pose_m", "rmse_pose_ref_m") if _rows(rows, m)]
     # CPU time where every run recorded it (robust to other jobs' load), else wall time
     cost = "cpu_us_per_step" if all(np.isfinite(r["cpu_us_per_step"]) for r in rows) \
         else "us_per_step"

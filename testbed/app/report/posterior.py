@@ -13,21 +13,31 @@ Every other label on those episodes is then placed on it:
 
 - ``msd``: its mean over episodes (filter seeds averaged within an episode first) with the 95 %
   t margin, and ``rms = sqrt(msd)`` [m] (the mean of the unbiased squares, then the root);
-- ``equivalent CPU``: the curve's CPU time at that msd, ``(msd / a)^(1 / b)``, with the range
-  the margin gives; ``worth = equivalent CPU / its own CPU``: above 1 the label reaches its
-  accuracy for less compute than the curve, below 1 it pays more. Outside the curve's CPU range
-  the equivalent is extrapolated and marked so.
+- ``equivalent CPU``: the curve's CPU time at that msd, ``(msd / a)^(1 / b)``, the curve
+  refitted on the episodes the label shares with every curve point, with a 95 % bootstrap range
+  (episodes resampled, label and curve together, so the pairing and the curve's own error both
+  enter); ``worth = equivalent CPU / its own CPU``: above 1 the label reaches its accuracy for
+  less compute than the curve, below 1 it pays more. Outside the curve's CPU range the
+  equivalent is extrapolated and marked so; a label within the pool's own error (msd <= 0) has
+  none.
 
-Runs are grouped and paired as in ``hybridslam-report`` (:mod:`.tables`); only episodes every
-curve point and the label share enter a row. With ``--out`` a figure per group,
-``posterior_<group>.png``: rms against CPU time, the curve, its fit and the other labels.
+The curve's labels are those whose label without the particle count (:func:`curve_key`) is
+``--curve``: ``fastslam1``, ``fastslam1@300``, ``fastslam1 particles=300`` all join the curve
+``fastslam1``, while ``fastslam1 particles=300 resample_threshold=0.5`` makes a curve of its
+own. Runs are grouped and paired as in ``hybridslam-report`` (:mod:`.tables`). Curve points
+with msd <= 0, a curve that does not fall with CPU time, and labels lacking the metric or the
+CPU time on some runs are left out with a note under the table. With ``--out`` a figure for
+each group with a curve, ``posterior_<group>.png``: rms against CPU time, the curve, its fit
+and the other labels.
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+import re
 import sys
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -35,20 +45,40 @@ import numpy as np
 from hybridslam.errors import HybridSlamError
 from hybridslam.stats import mean_margin
 
-from .runs import ReportError, job_status, load_runs
+from .runs import job_status, load_runs
 from .tables import Group, _per_episode, _value, build_groups
 
-__all__ = ["curve_fit", "main", "placements"]
+__all__ = ["Placement", "curve_fit", "curve_key", "main", "placements"]
 
 METRIC = "msd_pose_post_m2"
+BOOTSTRAP = 2000
+
+
+def curve_key(label: str) -> str:
+    """A label without its particle count: the configuration a curve runs at several counts."""
+    return re.sub(r"(@\d+| particles=\S+)", "", label)
+
+
+@dataclass
+class Placement:
+    """:func:`placements`' answer for one group: the curve's points, the other labels placed on
+    it, the fit ``(a, b)`` over the curve's shared episodes (None without a curve) and notes on
+    what was left out and why."""
+
+    points: list = field(default_factory=list)
+    placed: list = field(default_factory=list)
+    fit: tuple | None = None
+    notes: list = field(default_factory=list)
 
 
 def _runs(g: Group, label: str, episodes):
     return [r for e in episodes for r in g.runs[label][e]]
 
 
-def _has_metric(g: Group, label: str) -> bool:
-    return all(math.isfinite(_value(r, METRIC)) for rs in g.runs[label].values() for r in rs)
+def _complete(g: Group, label: str, episodes) -> bool:
+    return all(math.isfinite(_value(r, METRIC))
+               and math.isfinite(_value(r, "filter_cpu_us_per_step"))
+               for r in _runs(g, label, episodes))
 
 
 def _point(g: Group, label: str, episodes) -> dict:
@@ -56,17 +86,19 @@ def _point(g: Group, label: str, episodes) -> dict:
     per_episode, _ = _per_episode(g.runs[label], episodes, METRIC)
     mean, margin = mean_margin(per_episode)
     return {"label": label, "n": len(episodes), "msd": mean, "margin": margin,
+            "per_episode": per_episode,
             "particles": float(np.median([_value(r, "particles") for r in runs])),
             "cpu": float(np.mean([_value(r, "filter_cpu_us_per_step") for r in runs])),
             "reference_mc": float(np.mean([_value(r, "reference_mc_pose_m") for r in runs])),
             "reference_runs": int(runs[0].metrics.get("reference_runs", 1))}
 
 
-def curve_fit(points: list[dict]) -> tuple[float, float]:
-    """``(a, b)`` of ``msd = a * cpu^b``, least squares in logs over the points."""
-    x = np.log([p["cpu"] for p in points])
-    y = np.log([p["msd"] for p in points])
-    b, log_a = np.polyfit(x, y, 1)
+def curve_fit(cpu, msd) -> tuple[float, float]:
+    """``(a, b)`` of ``msd = a * cpu^b``, least squares in logs (NaN where an msd is <= 0)."""
+    msd = np.asarray(msd, dtype=float)
+    if np.any(~(msd > 0)):
+        return math.nan, math.nan
+    b, log_a = np.polyfit(np.log(np.asarray(cpu, dtype=float)), np.log(msd), 1)
     return float(math.exp(log_a)), float(b)
 
 
@@ -74,42 +106,83 @@ def _equivalent(msd: float, a: float, b: float) -> float:
     return (msd / a) ** (1.0 / b) if msd > 0 and b < 0 else math.nan
 
 
-def placements(g: Group, curve: str) -> tuple[list[dict], list[dict], tuple | None]:
-    """(the curve's points, every other label placed on it, the fit ``(a, b)``) for group
-    ``g``; empty lists and None where the group has no curve of two or more counts."""
-    labels = [lab for lab in g.order if _has_metric(g, lab)]
-    on_curve = [lab for lab in labels
-                if all(r.metrics.get("variant") == curve
-                       for rs in g.runs[lab].values() for r in rs)]
-    if len({_value(r, "particles") for lab in on_curve
-            for rs in g.runs[lab].values() for r in rs}) < 2:
-        return [], [], None
-    shared = set.intersection(*(set(g.runs[lab]) for lab in on_curve))
-    points = sorted((_point(g, lab, sorted(shared)) for lab in on_curve),
-                    key=lambda p: p["particles"])
-    if any(not p["msd"] > 0 or not p["cpu"] > 0 for p in points):
-        raise ReportError(f"{g.name}: a point of the {curve} curve has msd <= 0 or no CPU time "
-                          f"({[(p['label'], p['msd'], p['cpu']) for p in points]}): no power "
-                          "law through it")
-    a, b = curve_fit(points)
+def _curve_points(g: Group, curve: str, episodes, notes) -> list[dict]:
+    members = [lab for lab in g.order if curve_key(lab) == curve]
+    points = sorted((_point(g, lab, episodes) for lab in members
+                     if _complete(g, lab, episodes)), key=lambda p: p["particles"])
+    dropped = [lab for lab in members if not _complete(g, lab, episodes)]
+    if dropped:
+        notes.append(f"curve labels without {METRIC} or CPU time on every run: {dropped}")
+    return points
+
+
+def placements(g: Group, curve: str) -> Placement:
+    """The curve ``curve`` (labels whose :func:`curve_key` it is) of group ``g`` and every
+    other label placed on it, each refitted on the episodes that label shares with every curve
+    point (module docstring)."""
+    out = Placement()
+    members = [lab for lab in g.order if curve_key(lab) == curve]
+    if not members:
+        return out
+    shared = sorted(set.intersection(*(set(g.runs[lab]) for lab in members)))
+    if not shared:
+        out.notes.append(f"the {curve} curve's labels {members} share no episode")
+        return out
+    points = _curve_points(g, curve, shared, out.notes)
+    bad = [p["label"] for p in points if not p["msd"] > 0]
+    if bad:
+        out.notes.append(f"curve points with msd <= 0 (within the pool's own error), left out: "
+                         f"{bad}")
+        points = [p for p in points if p["msd"] > 0]
+    if len({p["particles"] for p in points}) < 2:
+        out.notes.append(f"the {curve} curve has fewer than two particle counts with "
+                         f"{METRIC} > 0: nothing to place on it")
+        return out
+    out.points = points
+    out.fit = curve_fit([p["cpu"] for p in points], [p["msd"] for p in points])
+    if not out.fit[1] < 0:
+        out.notes.append(f"the {curve} curve does not fall with CPU time (msd ~ cpu^"
+                         f"{out.fit[1]:.3f}): no label placed")
+        return out
     lo, hi = min(p["cpu"] for p in points), max(p["cpu"] for p in points)
-    placed = []
-    for lab in labels:
-        if lab in on_curve:
+    for lab in g.order:
+        if lab in members:
             continue
-        episodes = sorted(shared & set(g.runs[lab]))
-        if not episodes:
+        episodes = [e for e in shared if e in g.runs[lab]]
+        if not episodes or not _complete(g, lab, episodes):
+            if any(math.isfinite(_value(r, METRIC)) for r in _runs(g, lab, episodes)):
+                out.notes.append(f"{lab}: {METRIC} or CPU time missing on some runs, left out")
             continue
-        p = _point(g, lab, episodes)
-        p["equivalent_cpu"] = _equivalent(p["msd"], a, b)
-        margin = p["margin"] if math.isfinite(p["margin"]) else 0.0
-        # a larger msd is worth less compute: the range swaps ends
-        p["equivalent_range"] = (_equivalent(p["msd"] + margin, a, b),
-                                 _equivalent(p["msd"] - margin, a, b))
-        p["worth"] = p["equivalent_cpu"] / p["cpu"] if p["cpu"] > 0 else math.nan
-        p["extrapolated"] = not lo <= p["equivalent_cpu"] <= hi
-        placed.append(p)
-    return points, placed, (a, b)
+        kept = [q for q in _curve_points(g, curve, episodes, [])
+                if q["label"] in {p["label"] for p in points}]
+        out.placed.append(_place(g, lab, episodes, kept, (lo, hi)))
+    return out
+
+
+def _place(g: Group, lab: str, episodes, points, cpu_range) -> dict:
+    """The label on the curve refitted on its episodes; the 95 % range of its equivalent CPU
+    from a bootstrap over those episodes (label and curve resampled together, so the pairing
+    and the curve's own error both enter)."""
+    p = _point(g, lab, episodes)
+    cpu = [q["cpu"] for q in points]
+    a, b = curve_fit(cpu, [q["msd"] for q in points])
+    p["equivalent_cpu"] = _equivalent(p["msd"], a, b)
+    p["worth"] = p["equivalent_cpu"] / p["cpu"]
+    p["extrapolated"] = (math.isfinite(p["equivalent_cpu"])
+                         and not cpu_range[0] <= p["equivalent_cpu"] <= cpu_range[1])
+    p["equivalent_range"] = (math.nan, math.nan)
+    n = len(episodes)
+    if n > 1 and math.isfinite(p["equivalent_cpu"]):
+        rng = np.random.default_rng(0)      # the same table on every call
+        curve = np.array([q["per_episode"] for q in points])        # (P, n)
+        draws = rng.integers(0, n, size=(BOOTSTRAP, n))
+        own = p["per_episode"][draws].mean(axis=1)
+        eq = np.array([_equivalent(m, *curve_fit(cpu, curve[:, d].mean(axis=1)))
+                       for m, d in zip(own, draws, strict=True)])
+        # a resample whose msd falls to <= 0 has no equivalent: count it as unbounded
+        eq[~np.isfinite(eq)] = np.inf
+        p["equivalent_range"] = tuple(float(x) for x in np.percentile(eq, [2.5, 97.5]))
+    return p
 
 
 def _rms(msd: float) -> str:
@@ -121,64 +194,74 @@ def _msd(p: dict) -> str:
             else f"{p['msd']:.2f}")
 
 
+def _equivalent_text(p: dict) -> str:
+    if not p["msd"] > 0:
+        return "within the pool's own error (msd <= 0)"
+    if not math.isfinite(p["equivalent_cpu"]):
+        return "n/a"
+    lo, hi = p["equivalent_range"]
+    rng = ("range n/a" if not math.isfinite(lo) else
+           f"{lo:.0f}-{hi:.0f}" if math.isfinite(hi) else f"{lo:.0f}-unbounded")
+    return f"{p['equivalent_cpu']:.0f} ({rng})" + (" extrapolated" if p["extrapolated"] else "")
+
+
 def markdown(groups, curve: str) -> str:
     lines = []
     for g in groups:
-        points, placed, fit = placements(g, curve)
-        if fit is None:
+        pl = placements(g, curve)
+        if pl.fit is None or not pl.points:
+            lines += [f"## {g.name}", "", *(f"- {n}" for n in pl.notes), ""] if pl.notes else []
             continue
-        a, b = fit
-        mc = float(np.mean([p["reference_mc"] for p in points]))
-        runs = points[0]["reference_runs"]
+        a, b = pl.fit
+        mc = float(np.mean([p["reference_mc"] for p in pl.points]))
+        runs = pl.points[0]["reference_runs"]
         lines += [f"## {g.name}", "",
                   f"Reference: {runs} runs pooled, one run's Monte Carlo error {mc:.2f} m "
-                  f"(the pool's {mc / math.sqrt(runs):.2f} m). The {curve} curve: msd = "
-                  f"{a:.3g} * cpu^{b:.3f} (cpu in us per step; msd proportional to "
-                  f"M^{b:.2f} where the cost grows as M).", "",
+                  f"(the pool's {mc / math.sqrt(runs):.2f} m). The {curve} curve on its "
+                  f"{pl.points[0]['n']} shared episodes: msd = {a:.3g} * cpu^{b:.3f} (cpu in "
+                  "us per step). Each other label's row refits it on the episodes that label "
+                  "shares; the range is a 95 % bootstrap over those episodes.", "",
                   "| label | n | M | filter CPU [us/step] | msd [m^2] | rms [m] | "
                   "equivalent CPU [us/step] | worth |", "|---|---|---|---|---|---|---|---|"]
-        for p in points:
+        for p in pl.points:
             lines.append(f"| {p['label']} (curve) | {p['n']} | {p['particles']:.0f} | "
                          f"{p['cpu']:.0f} | {_msd(p)} | {_rms(p['msd'])} | | |")
-        for p in placed:
-            lo_, hi_ = p["equivalent_range"]
-            rng = (f" ({lo_:.0f}-{hi_:.0f})" if math.isfinite(lo_) and math.isfinite(hi_)
-                   else " (range unbounded)")
-            eq = (f"{p['equivalent_cpu']:.0f}{rng}" + (" extrapolated" if p["extrapolated"]
-                                                         else "")
-                  if math.isfinite(p["equivalent_cpu"]) else "n/a")
+        for p in pl.placed:
+            worth = f"{p['worth']:.2f}" if math.isfinite(p["worth"]) else "n/a"
             lines.append(f"| {p['label']} | {p['n']} | {p['particles']:.0f} | {p['cpu']:.0f} | "
-                         f"{_msd(p)} | {_rms(p['msd'])} | {eq} | {p['worth']:.2f} |")
-        lines.append("")
+                         f"{_msd(p)} | {_rms(p['msd'])} | {_equivalent_text(p)} | {worth} |")
+        lines += ["", *(f"- {n}" for n in pl.notes), ""] if pl.notes else [""]
     return "\n".join(lines) or (f"no group with {METRIC} (reference_runs >= 2) and a {curve} "
                                 "curve of two or more particle counts in these runs\n")
 
 
-def figure(path: Path, g: Group, points, placed, fit) -> None:
+def figure(path: Path, g: Group, pl: Placement, curve: str) -> None:
     from .figures import _plain_log_ticks, _plt
 
     plt = _plt()
     fig, ax = plt.subplots(figsize=(6.5, 4.5))
-    a, b = fit
-    x = np.array([p["cpu"] for p in points])
-    ax.errorbar(x, [math.sqrt(p["msd"]) for p in points], fmt="o-", color="k", capsize=3,
-                yerr=_root_err(points), label=f"{points[0]['label'].split()[0]} (curve)")
-    xs = np.geomspace(min(x.min(), *(p["cpu"] for p in placed)) if placed else x.min(),
-                      max(x.max(), *(p["cpu"] for p in placed)) if placed else x.max(), 50)
+    a, b = pl.fit
+    x = np.array([p["cpu"] for p in pl.points])
+    ax.errorbar(x, [math.sqrt(p["msd"]) for p in pl.points], fmt="o-", color="k", capsize=3,
+                yerr=_root_err(pl.points), label=f"{curve} (curve)")
+    shown = [p for p in pl.placed if p["msd"] > 0]
+    xs = np.geomspace(min([*x, *(p["cpu"] for p in shown)]),
+                      max([*x, *(p["cpu"] for p in shown)]), 50)
     ax.plot(xs, np.sqrt(a * xs ** b), "k:", lw=1, label=f"fit: msd ~ cpu^{b:.2f}")
-    if placed:
-        ax.errorbar([p["cpu"] for p in placed], [math.sqrt(max(p["msd"], 0)) for p in placed],
-                    yerr=_root_err(placed), fmt="s", color="tab:red", capsize=3,
+    if shown:
+        ax.errorbar([p["cpu"] for p in shown], [math.sqrt(p["msd"]) for p in shown],
+                    yerr=_root_err(shown), fmt="s", color="tab:red", capsize=3,
                     label="other estimators")
-        for p in placed:
-            ax.annotate(p["label"], (p["cpu"], math.sqrt(max(p["msd"], 0))), fontsize=7,
+        for p in shown:
+            ax.annotate(p["label"], (p["cpu"], math.sqrt(p["msd"])), fontsize=7,
                         xytext=(3, 3), textcoords="offset points")
-    for p in points:
+    for p in pl.points:
         ax.annotate(f"M={p['particles']:.0f}", (p["cpu"], math.sqrt(p["msd"])), fontsize=7,
                     xytext=(3, -9), textcoords="offset points")
     ax.set_xscale("log")
     ax.set_yscale("log")
     _plain_log_ticks(ax.xaxis)
+    _plain_log_ticks(ax.yaxis)
     ax.set_xlabel("filter CPU time per control step [us]")
     ax.set_ylabel("distance to the posterior mean, sqrt(mean msd) [m]")
     ax.set_title(f"{g.name}: accuracy bought per unit of compute", loc="left", fontsize=9)
@@ -204,9 +287,12 @@ def main(argv=None) -> int:
                                      description=__doc__.split("\n")[0])
     parser.add_argument("folders", type=Path, nargs="+", metavar="SWEEP_DIR")
     parser.add_argument("--curve", default="fastslam1",
-                        help="the variant run at several particle counts (default fastslam1)")
+                        help="the label, without its particle count, run at several counts "
+                        "(default fastslam1; e.g. 'fastslam1 resample_threshold=0.5')")
     parser.add_argument("--out", type=Path, help="write posterior_<group>.png here")
     args = parser.parse_args(argv)
+    if args.out is not None and args.out.exists() and not args.out.is_dir():
+        parser.error(f"--out '{args.out}' exists and is not a directory")
     try:
         status = job_status(args.folders)
         groups = build_groups(load_runs(args.folders, status))
@@ -217,10 +303,10 @@ def main(argv=None) -> int:
 
             args.out.mkdir(parents=True, exist_ok=True)
             for g in groups:
-                points, placed, fit = placements(g, args.curve)
-                if fit is not None:
+                pl = placements(g, args.curve)
+                if pl.fit is not None and pl.points and pl.fit[1] < 0:
                     path = args.out / f"posterior_{_slug(g.name)}.png"
-                    figure(path, g, points, placed, fit)
+                    figure(path, g, pl, args.curve)
                     print(f"wrote {path}")
     except HybridSlamError as e:
         print(f"error: {e}", file=sys.stderr)

@@ -5,9 +5,10 @@
   by world name, which names the recording; ``dataset.*`` overrides never enter a label). Runs
   of different worlds or noise are never pooled.
 - **Labels.** A run's label is its variant plus the job overrides that vary across the runs
-  read, other than ``variant``, ``seed``, ``filter_seed`` and the condition's own keys (e.g.
-  ``ga_pso_fastslam generations=5``); runs without Hydra overrides add ``@M`` where a variant
-  ran with several particle counts.
+  read (a key some runs set and others leave at its default varies), other than ``variant``,
+  ``seed``, ``filter_seed`` and the condition's own keys (e.g. ``ga_pso_fastslam
+  generations=5``); runs without Hydra overrides add ``@M`` where a variant ran with several
+  particle counts.
 - **Pairing.** Within a group, runs are paired on ``episode_sha256`` only: two runs saw the
   same data exactly when it agrees. In closed loop (``steer_by: estimate``) the estimator
   makes its own episode, so no two estimators share data; there runs pair on ``episode_key``,
@@ -64,6 +65,10 @@ def labels(runs: list[Run]) -> list[str]:
         for o in r.overrides:
             k, v = _key(o)
             values[k].add(v)
+    # a key some runs set and others leave at its default varies too
+    for r in runs:
+        for k in set(values) - {_key(o)[0] for o in r.overrides}:
+            values[k].add(None)
     varying = {k for k, vs in values.items() if len(vs) > 1 and k not in _NOT_LABEL
                and not _is_condition(k)}
     counts = defaultdict(set)
