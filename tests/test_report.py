@@ -239,3 +239,26 @@ def test_a_key_some_runs_set_and_others_leave_at_default_splits_the_labels(tmp_p
         (d / ".hydra" / "overrides.yaml").write_text("- variant.resample_threshold=0.5\n")
     g = build_groups(load_runs([tmp_path / "a", tmp_path / "b"]))[0]
     assert sorted(g.runs) == ["fastslam1", "fastslam1 resample_threshold=0.5"]
+
+
+def test_a_job_marked_running_is_running_only_while_its_process_lives(tmp_path):
+    import os
+    import socket
+    import subprocess
+    import sys
+
+    from testbed.app.report.runs import _ended
+
+    dead = subprocess.Popen([sys.executable, "-c", "pass"])
+    dead.wait()
+    for name, pid, host, want in (("live", os.getpid(), socket.gethostname(), "running"),
+                                  ("dead", dead.pid, socket.gethostname(), "killed"),
+                                  ("elsewhere", os.getpid(), "another-host", "killed"),
+                                  ("old", None, None, "killed")):
+        job = tmp_path / name
+        job.mkdir()
+        marker = {"status": "running"} | ({"pid": pid, "host": host} if pid else {})
+        (job / "run_status.json").write_text(json.dumps(marker))
+        assert _ended(job) == want, name
+    (tmp_path / "live" / "run_status.json").write_text('{"status": "interrupted"}')
+    assert _ended(tmp_path / "live") == "interrupted"

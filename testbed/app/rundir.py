@@ -5,8 +5,8 @@ Every run writes ``run_status.json`` into its folder (atomically, :mod:`testbed.
 ==================  ==========================================================================
 ``status``          meaning
 ==================  ==========================================================================
-``running``         written before the simulation / filtering starts; left by a killed process
-                    (SIGKILL, power loss)
+``running``         written before the simulation / filtering starts (``pid``, ``host``); left
+                    by a killed process (SIGKILL, power loss)
 ``complete``        every output written; this marker is written **last**
 ``incomplete``      every output written, but the run did not do what it was set to (a timeout
                     before the waypoints, time in contact with a landmark; ``reasons``)
@@ -41,8 +41,10 @@ from __future__ import annotations
 import contextlib
 import hashlib
 import json
+import os
 import shutil
 import signal
+import socket
 from pathlib import Path
 
 from hybridslam.errors import ConfigError
@@ -214,7 +216,8 @@ class RunFolder:
         """The work begins: from here on a failure leaves the folder, marked."""
         raise_pending()  # no job starts after a signal, even one whose exception was dropped
         self.started = True
-        self.mark("running")
+        # who runs it, so that a report can tell a live job from one killed
+        self.mark("running", pid=os.getpid(), host=socket.gethostname())
 
     def abandon(self) -> None:
         """The run never started: remove the folder if this run made it (or only Hydra's

@@ -7,13 +7,16 @@ the job's own overrides, from which the run's label is made. A sweep folder hold
 sweep launched are listed again, exactly as Hydra's basic sweeper lists them
 (:meth:`BasicSweeper.split_arguments`), and each is matched with the job folder that has the
 same overrides: *done* (it has ``metrics.json``), *failed* (its folder exists without one: the
-job raised, was killed or is still running) or *missing* (no folder: never started).
+job raised, was killed or is still running, said ``running`` when its process is alive on this
+host) or *missing* (no folder: never started).
 """
 
 from __future__ import annotations
 
 import json
 import math
+import os
+import socket
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -179,12 +182,30 @@ class JobStatus:
 
 def _ended(job: Path) -> str:
     """How a job without metrics ended, from its ``run_status.json`` (testbed.app.rundir):
-    ``interrupted`` (SIGINT/SIGTERM), ``killed`` (still marked running), else ``failed``."""
+    ``interrupted`` (SIGINT/SIGTERM), ``running`` (marked running by a process of this host
+    that is alive: the sweep is under way), ``killed`` (marked running, its process gone), else
+    ``failed``."""
     try:
-        st = json.loads((job / "run_status.json").read_text()).get("status")
+        marker = json.loads((job / "run_status.json").read_text())
+        st = marker.get("status")
     except (OSError, ValueError, AttributeError):
         return "failed"
-    return {"interrupted": "interrupted", "running": "killed"}.get(st, "failed")
+    if st == "running":
+        return "running" if _alive(marker) else "killed"
+    return "interrupted" if st == "interrupted" else "failed"
+
+
+def _alive(marker: dict) -> bool:
+    pid = marker.get("pid")
+    if not isinstance(pid, int) or marker.get("host") != socket.gethostname():
+        return False
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:          # alive, another user's
+        return True
+    return True
 
 
 def _expected_jobs(multirun: Path) -> list[list[str]]:
