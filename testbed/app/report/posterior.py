@@ -27,8 +27,9 @@ The curve's labels are those whose label without the particle count (:func:`curv
 own. Runs are grouped and paired as in ``hybridslam-report`` (:mod:`.tables`). Curve points
 with msd <= 0, a curve that does not fall with CPU time, and labels lacking the metric or the
 CPU time on some runs are left out with a note under the table. With ``--out`` a figure for
-each group with a curve, ``posterior_<group>.png``: rms against CPU time, the curve, its fit
-and the other labels.
+each group with a curve, ``posterior_<group>.png``: rms against CPU time, the curve, its fit,
+the other labels and one reference run's own error (the floor a single reference puts under
+every distance to it).
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+from scipy.stats import bootstrap
 
 from hybridslam.errors import HybridSlamError
 from hybridslam.stats import mean_margin
@@ -171,17 +173,17 @@ def _place(g: Group, lab: str, episodes, points, cpu_range) -> dict:
     p["extrapolated"] = (math.isfinite(p["equivalent_cpu"])
                          and not cpu_range[0] <= p["equivalent_cpu"] <= cpu_range[1])
     p["equivalent_range"] = (math.nan, math.nan)
-    n = len(episodes)
-    if n > 1 and math.isfinite(p["equivalent_cpu"]):
-        rng = np.random.default_rng(0)      # the same table on every call
-        curve = np.array([q["per_episode"] for q in points])        # (P, n)
-        draws = rng.integers(0, n, size=(BOOTSTRAP, n))
-        own = p["per_episode"][draws].mean(axis=1)
-        eq = np.array([_equivalent(m, *curve_fit(cpu, curve[:, d].mean(axis=1)))
-                       for m, d in zip(own, draws, strict=True)])
-        # a resample whose msd falls to <= 0 has no equivalent: count it as unbounded
-        eq[~np.isfinite(eq)] = np.inf
-        p["equivalent_range"] = tuple(float(x) for x in np.percentile(eq, [2.5, 97.5]))
+    if len(episodes) > 1 and math.isfinite(p["equivalent_cpu"]):
+        def statistic(own, *curve):
+            eq = _equivalent(float(np.mean(own)), *curve_fit(cpu, [np.mean(c) for c in curve]))
+            # a resample whose msd falls to <= 0 has no equivalent: unbounded
+            return eq if math.isfinite(eq) else math.inf
+
+        ci = bootstrap((p["per_episode"], *(q["per_episode"] for q in points)), statistic,
+                       paired=True, vectorized=False, n_resamples=BOOTSTRAP,
+                       method="percentile", random_state=np.random.default_rng(0)
+                       ).confidence_interval
+        p["equivalent_range"] = (float(ci.low), float(ci.high))
     return p
 
 
@@ -255,6 +257,9 @@ def figure(path: Path, g: Group, pl: Placement, curve: str) -> None:
         for p in shown:
             ax.annotate(p["label"], (p["cpu"], math.sqrt(p["msd"])), fontsize=7,
                         xytext=(3, 3), textcoords="offset points")
+    mc = float(np.mean([p["reference_mc"] for p in pl.points]))
+    ax.axhline(mc, color="0.5", ls="--", lw=1,
+               label=f"one reference run's own error ({mc:.2f} m)")
     for p in pl.points:
         ax.annotate(f"M={p['particles']:.0f}", (p["cpu"], math.sqrt(p["msd"])), fontsize=7,
                     xytext=(3, -9), textcoords="offset points")
