@@ -207,10 +207,10 @@ def _equivalent_text(p: dict) -> str:
     return f"{p['equivalent_cpu']:.0f} ({rng})" + (" extrapolated" if p["extrapolated"] else "")
 
 
-def markdown(groups, curve: str) -> str:
+def markdown(placed_groups, curve: str) -> str:
+    """The tables of ``[(group, its Placement), ...]``."""
     lines = []
-    for g in groups:
-        pl = placements(g, curve)
+    for g, pl in placed_groups:
         if pl.fit is None or not pl.points:
             lines += [f"## {g.name}", "", *(f"- {n}" for n in pl.notes), ""] if pl.notes else []
             continue
@@ -302,13 +302,13 @@ def main(argv=None) -> int:
         status = job_status(args.folders)
         groups = build_groups(load_runs(args.folders, status))
         print(status.line(limit=10) + "\n")
-        print(markdown(groups, args.curve))
+        placed = [(g, placements(g, args.curve)) for g in groups]
+        print(markdown(placed, args.curve))
         if args.out is not None:
             from .figures import _slug
 
             args.out.mkdir(parents=True, exist_ok=True)
-            for g in groups:
-                pl = placements(g, args.curve)
+            for g, pl in placed:
                 if pl.fit is not None and pl.points and pl.fit[1] < 0:
                     path = args.out / f"posterior_{_slug(g.name)}.png"
                     figure(path, g, pl, args.curve)
