@@ -265,6 +265,8 @@ def figure(path: Path, g: Group, pl: Placement, curve: str) -> None:
                     xytext=(3, -9), textcoords="offset points")
     ax.set_xscale("log")
     ax.set_yscale("log")
+    # room on the right for the labels of the costliest points
+    ax.set_xlim(right=xs.max() * 3)
     _plain_log_ticks(ax.xaxis)
     _plain_log_ticks(ax.yaxis)
     ax.set_xlabel("filter CPU time per control step [us]")
