@@ -31,8 +31,8 @@ from pathlib import Path
 from hybridslam.errors import HybridSlamError
 
 from .. import outputs
-from .runs import JobStatus, ReportError, Run, job_status, load_runs
-from .tables import DEFAULT_METRICS, build_groups, choose_baseline, paired_episodes, summary_rows
+from .runs import JobStatus, ReportError, Run
+from .tables import DEFAULT_METRICS, choose_baseline, load_groups, paired_episodes, summary_rows
 
 __all__ = ["CSV_COLUMNS", "ReportError", "Run", "JobStatus", "main", "report"]
 
@@ -101,8 +101,7 @@ def _csv(rows) -> str:
 def report(folders, out: Path, baseline: str = "fastslam1", metrics=DEFAULT_METRICS,
            figures: bool = True) -> tuple[JobStatus, str, list[dict]]:
     """Read, compare, write; returns ``(job status, markdown text, csv rows)``."""
-    status = job_status(folders)
-    groups = build_groups(load_runs(folders, status))
+    status, groups = load_groups(folders)
     rows_by_group, figs, all_rows = {}, {}, []
     for g in groups:
         base = choose_baseline(g, baseline)

@@ -43,8 +43,8 @@ import numpy as np
 from hybridslam.errors import HybridSlamError
 from hybridslam.stats import mean_margin, paired_wilcoxon
 
-from .runs import ReportError, job_status, load_runs
-from .tables import Group, _per_episode, _value, build_groups
+from .runs import ReportError
+from .tables import Group, _per_episode, _value, load_groups
 
 # the short names of the methods in their equal-compute partners' names
 SHORT = {"ga_fastslam": "ga", "pso_fastslam": "pso", "ga_pso_fastslam": "gapso",
@@ -244,8 +244,7 @@ def main(argv=None) -> int:
                         "these runs instead of the comparison")
     args = parser.parse_args(argv)
     try:
-        status = job_status(args.folders)
-        groups = build_groups(load_runs(args.folders, status))
+        status, groups = load_groups(args.folders)
         print(status.line(limit=10) + "\n")
         print(calibration_markdown(groups) if args.calibrate else markdown(groups, args.target))
     except HybridSlamError as e:

@@ -47,8 +47,7 @@ from scipy.stats import bootstrap
 from hybridslam.errors import HybridSlamError
 from hybridslam.stats import mean_margin
 
-from .runs import job_status, load_runs
-from .tables import Group, _per_episode, _value, build_groups
+from .tables import Group, _per_episode, _value, load_groups
 
 __all__ = ["Placement", "curve_fit", "curve_key", "main", "placements"]
 
@@ -301,8 +300,7 @@ def main(argv=None) -> int:
     if args.out is not None and args.out.exists() and not args.out.is_dir():
         parser.error(f"--out '{args.out}' exists and is not a directory")
     try:
-        status = job_status(args.folders)
-        groups = build_groups(load_runs(args.folders, status))
+        status, groups = load_groups(args.folders)
         print(status.line(limit=10) + "\n")
         placed = [(g, placements(g, args.curve)) for g in groups]
         print(markdown(placed, args.curve))

@@ -38,9 +38,10 @@ import numpy as np
 from hybridslam.metrics import nees_band
 from hybridslam.stats import mean_margin, paired_wilcoxon, percentage_error
 
-from .runs import ReportError, Run
+from .runs import JobStatus, ReportError, Run, job_status, load_runs
 
-__all__ = ["DEFAULT_METRICS", "Group", "build_groups", "summary_rows", "nees_in_band"]
+__all__ = ["DEFAULT_METRICS", "Group", "build_groups", "load_groups", "summary_rows",
+           "nees_in_band"]
 
 DEFAULT_METRICS = ("rmse_pose_m", "rmse_landmarks_m", "rmse_pose_aligned_m",
                    "rmse_landmarks_aligned_m", "rmse_pose_ref_m", "rmse_landmarks_ref_m")
@@ -167,6 +168,13 @@ def build_groups(runs: list[Run]) -> list[Group]:
                     common = cond if common is None else common & cond
         g.description = " ".join(sorted(common or [])) or "defaults"
     return groups
+
+
+def load_groups(folders) -> tuple[JobStatus, list[Group]]:
+    """The sweeps' job status and their runs grouped (:func:`build_groups`): what every report
+    reads first."""
+    status = job_status(folders)
+    return status, build_groups(load_runs(folders, status))
 
 
 def _value(run: Run, metric: str) -> float:
