@@ -177,6 +177,68 @@ def test_reference_runs_once_per_episode_and_is_shared(tmp_path, capsys, monkeyp
     assert c["reference_cache"] == "miss"
 
 
+def test_the_scoring_modules_never_compute_a_reference(tmp_path, monkeypatch):
+    """What the reference's key leaves out (``SCORING_MODULES``) must not decide its numbers:
+    none of them runs during a reference's computation, none is imported by a module that does
+    (a constant read from it), none holds a compiled kernel (which a profiler would not see)."""
+    import ast
+    import shutil
+    import sys
+    from pathlib import Path
+
+    import hybridslam
+    from testbed.app import reference
+
+    root = Path(hybridslam.__file__).resolve().parent
+    scoring = set(reference.SCORING_MODULES)
+    assert scoring <= {p.relative_to(root).as_posix() for p in root.rglob("*.py")}
+    ran = set()
+
+    def profile(frame, event, arg):
+        name = frame.f_code.co_filename
+        # reference_variant builds the spec, which is hashed into the key itself
+        if name.startswith(str(root)) and frame.f_code.co_name != "reference_variant":
+            ran.add(Path(name).relative_to(root).as_posix())
+
+    noise = (np.diag([0.3 ** 2, 0.05 ** 2]), np.diag([0.1 ** 2, 0.02 ** 2]))
+    reference.reference_estimate(_episode(), noise, 40, 0, use_cache=False)  # compile first
+    sys.setprofile(profile)
+    try:
+        reference.reference_estimate(_episode(), noise, 40, 0, use_cache=False)
+    finally:
+        sys.setprofile(None)
+    assert {"fastslam/filter.py", "landmarks.py", "resampling.py"} <= ran
+    assert not ran & scoring
+    stems = {Path(name).stem for name in scoring}
+    for path in root.rglob("*.py"):
+        name = path.relative_to(root).as_posix()
+        text = path.read_text()
+        if name in scoring:
+            assert "numba" not in text and "njit" not in text, name
+        if name not in ran:
+            continue
+        for node in ast.walk(ast.parse(text)):
+            if isinstance(node, ast.ImportFrom) and (node.level or (node.module or "")
+                                                     .startswith("hybridslam")):
+                parts = {*(node.module or "").split("."), *(a.name for a in node.names)}
+            elif isinstance(node, ast.Import):
+                parts = {p for a in node.names if a.name.startswith("hybridslam")
+                         for p in a.name.split(".")}
+            else:
+                continue
+            assert not parts & stems, (name, ast.unparse(node))
+    # an edit of a scoring module keeps the key; an edit elsewhere changes it
+    copy = tmp_path / "hybridslam"
+    shutil.copytree(root, copy, ignore=shutil.ignore_patterns("__pycache__"))
+    monkeypatch.setattr(hybridslam, "__file__", str(copy / "__init__.py"))
+    version = reference.filter_code_version.__wrapped__()
+    assert version == reference.filter_code_version()
+    (copy / "stats.py").write_text((copy / "stats.py").read_text() + "\n# edited\n")
+    assert reference.filter_code_version.__wrapped__() == version
+    (copy / "landmarks.py").write_text((copy / "landmarks.py").read_text() + "\n# edited\n")
+    assert reference.filter_code_version.__wrapped__() != version
+
+
 @pytest.mark.sim
 def test_reference_runs_pool_independent_references_and_measure_their_error(tmp_path, capsys):
     over = ["world=simple", "plots=false", "variant.particles=15", "cache=true",

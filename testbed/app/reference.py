@@ -6,9 +6,9 @@
 beside the episode cache (``cache_dir/references/SHA[:2]/SHA.KEY.npz``, keyed by the episode's
 ``episode_sha256``, the reference's spec and seed, and :func:`filter_code_version`, so every
 variant and filter seed of an episode shares it and an edit of the filter's code never serves
-a reference the old code computed), and scores the run's estimate against their pool
-(:func:`hybridslam.reference.posterior_distances`). Formulas and validity:
-``docs/metrics.md``.
+a reference the old code computed, while an edit of the scoring alone keeps it), and scores
+the run's estimate against their pool (:func:`hybridslam.reference.posterior_distances`).
+Formulas and validity: ``docs/metrics.md``.
 """
 
 from __future__ import annotations
@@ -30,21 +30,33 @@ from hybridslam.variants import run_variant
 from . import outputs
 from .cache import EpisodeCache, cache_root
 
-__all__ = ["filter_code_version", "reference_estimate", "reference_metrics"]
+__all__ = ["SCORING_MODULES", "filter_code_version", "reference_estimate", "reference_metrics"]
+
+
+#: modules of ``hybridslam`` that score an estimate and never run in a reference's computation
+#: (``tests/test_identity_cache.py`` checks it: none executes during a reference run, none is
+#: imported by one that does, none holds a compiled kernel). An edit of them (the scoring, the
+#: statistics, the pooling) leaves the cached references valid; the reference's spec, which
+#: ``reference.py`` defines, is in the key itself.
+SCORING_MODULES = ("reference.py", "metrics.py", "stats.py", "evaluation.py")
 
 
 @lru_cache(maxsize=1)
 def filter_code_version() -> str:
     """What computes a reference: the sha256 (16 hex digits) of the names and bytes of every
-    module of the ``hybridslam`` package, with the numpy and numba versions. Like the episode
-    cache's ``SIM_VERSION``, any edit (even a comment) makes a new key: a spurious miss costs
-    one reference run, a stale hit a wrong distance in every run that reads it."""
+    module of the ``hybridslam`` package but :data:`SCORING_MODULES`, with the numpy and numba
+    versions. Like the episode cache's ``SIM_VERSION``, any edit of them (even a comment) makes
+    a new key: a spurious miss costs one reference run, a stale hit a wrong distance in every
+    run that reads it."""
     import hybridslam
 
     root = Path(hybridslam.__file__).resolve().parent
     h = hashlib.sha256()
     for path in sorted(root.rglob("*.py")):
-        h.update(path.relative_to(root).as_posix().encode())
+        name = path.relative_to(root).as_posix()
+        if name in SCORING_MODULES:
+            continue
+        h.update(name.encode())
         h.update(path.read_bytes())
     versions = []
     for package in ("numpy", "numba"):
