@@ -109,6 +109,27 @@ def test_incomplete_run_exit_3_then_refuse_then_overwrite(tmp_path):
     assert m["seed"] == 5 and m["status"] == "complete" and not (out / "map.png").exists()
 
 
+def test_overwrite_refused_for_bad_input_keeps_the_run_it_would_replace(tmp_path):
+    """overwrite=true clears the old run when the new one starts: a replay of a missing file
+    or of a corrupt recording is refused and the finished run stays, byte for byte."""
+    np.savez(tmp_path / "ep.npz", **_fields())
+    out = tmp_path / "run"
+    replay = ["variant=fastslam1", "variant.particles=5", f"hydra.run.dir={out}", *FAST]
+    app(f"episode={tmp_path / 'ep.npz'}", *replay, cwd=tmp_path)
+    before = {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()}
+    kw = _fields()
+    kw["obs_range"] = kw["obs_range"][:-1]  # one reading short: refused when loaded
+    np.savez(tmp_path / "corrupt.npz", **kw)
+    for bad in ("missing.npz", "corrupt.npz"):
+        proc = app(f"episode={tmp_path / bad}", "overwrite=true", *replay, cwd=tmp_path,
+                   check=False)
+        _one_error_line(proc, bad)
+        assert {p.name: p.read_bytes() for p in out.iterdir() if p.is_file()} == before
+    app(f"episode={tmp_path / 'ep.npz'}", "overwrite=true", "variant.particles=6", *replay[2:],
+        "variant=fastslam1", cwd=tmp_path)
+    assert json.loads((out / "metrics.json").read_text())["particles"] == 6
+
+
 def test_replay_drops_invalid_readings_and_counts_them(tmp_path):
     kw = _fields()
     kw["odometry"][[3, 4], 0] = np.nan

@@ -16,7 +16,8 @@ Every run writes ``run_status.json`` into its folder (atomically, :mod:`testbed.
 
 :class:`RunFolder` decides what happens to a folder that already holds a run (``metrics.json``,
 ``episode.npz`` or ``run_status.json``): refuse (the default, one line naming the folder),
-``overwrite=true`` (remove the old run's files first; Hydra's own ``.hydra/`` and log stay), or
+``overwrite=true`` (remove the old run's files when the new run's work starts, so that a run
+refused for bad input leaves the old one as it was; Hydra's own ``.hydra/`` and log stay), or
 ``resume=true`` (skip a run whose marker says ``complete`` or ``incomplete``; rerun any other).
 The marker also records the job (:func:`job_identity`: its overrides and a digest of its
 resolved config without the run-control keys), so that a resume refuses a folder whose finished
@@ -153,7 +154,7 @@ class RunFolder:
     Parameters
     ----------
     path : the folder (created if missing)
-    overwrite : remove an earlier run's files first instead of refusing
+    overwrite : remove an earlier run's files (at :meth:`start`) instead of refusing
     resume : skip the run if the folder holds a finished one (:attr:`skip`)
     keep : files that must survive ``overwrite`` (the episode a replay reads from this folder)
     job : :func:`job_identity` of this run, written into every marker; a resume refuses a
@@ -166,6 +167,7 @@ class RunFolder:
         self.skip = False
         self.started = False
         self._job = dict(job or {})
+        self._replaces = None  # the files to keep when an earlier run is cleared at start()
         existed = self.path.is_dir()
         self._made = not existed or _only_hydra(self.path)
         if existed and _holds_run(self.path):
@@ -180,7 +182,9 @@ class RunFolder:
                     f"output folder '{self.path}' already holds a run (status "
                     f"{status or 'unknown'}); pass overwrite=true to replace it, or "
                     "resume=true to skip finished runs of a sweep")
-            self._clear(keep)
+            # cleared when the work starts: a run refused before (a bad dataset file, an
+            # option out of range) leaves the run it would have replaced as it was
+            self._replaces = list(keep)
         self.path.mkdir(parents=True, exist_ok=True)
 
     def _refuse_another_job(self, marker: dict) -> None:
@@ -215,6 +219,9 @@ class RunFolder:
     def start(self) -> None:
         """The work begins: from here on a failure leaves the folder, marked."""
         raise_pending()  # no job starts after a signal, even one whose exception was dropped
+        if self._replaces is not None:
+            self._clear(self._replaces)
+            self._replaces = None
         self.started = True
         # who runs it, so that a report can tell a live job from one killed
         self.mark("running", pid=os.getpid(), host=socket.gethostname())
