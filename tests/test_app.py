@@ -376,6 +376,9 @@ def test_dataset_mrclam_runs_any_variant_with_the_datasets_tuned_noise(mrclam_di
     assert fs["estimator_odometry_std"] == pytest.approx([0.05, 0.2])
     assert fs["landmarks_mapped"] >= 5  # robot 1 sees 6 landmarks in its first 120 s
     assert fs["rmse_pose_m"] < dr["rmse_pose_m"]
+    # what the loader kept and dropped is in the run's metrics
+    assert fs["load_report"]["robot"] == 1 and fs["load_report"]["n_dropped_unknown"] == 0
+    assert fs["load_report"]["n_observations"] > 0
     for name in ("metrics.json", "trajectory.csv", "estimate.tum", "groundtruth.tum"):
         assert (tmp_path / "fs1" / name).stat().st_size > 0
 

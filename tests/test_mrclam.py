@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from hybridslam.angles import wrap_angle
-from hybridslam.datasets import load_mrclam
+from hybridslam.datasets import MrclamOptions, load_mrclam
 from hybridslam.datasets.mrclam import (
     OBSERVATION_STD,
     ODOMETRY_STD,
@@ -148,6 +148,9 @@ def test_robot_without_files_names_the_missing_file(tiny):
         ({"odometry_std": (0.1, 0.0)}, "odometry_std"),
         ({"observation_std": (0.1,)}, "observation_std"),
         ({"gain_correction": (1.0, np.nan)}, "gain_correction"),
+        ({"gain_correction": (0.0, 0.0)}, "gain_correction"),
+        ({"gain_correction": (-1.0, 1.0)}, "gain_correction"),
+        ({"gain_correction": (1e6, 1.0)}, "gain_correction"),
     ],
 )
 def test_bad_options_name_the_option(tiny, kwargs, key):
@@ -170,6 +173,47 @@ def test_malformed_row_names_file_and_line(tiny, bad_row, why):
     path.write_text("".join(lines))
     with pytest.raises(DatasetError, match=rf"Robot1_Odometry\.dat', line 7 .*{why}"):
         load_mrclam(tiny, 1)
+
+
+@pytest.mark.parametrize(
+    "rows, match",
+    [
+        ([(1, 5), (2, 14), (6, 63), (7, 81), (8, 63)], r"barcode 63 appears on lines 7, 9"),
+        ([(1, 5), (2, 14), (6, 63), (6, 81)], r"subject 6 appears on lines 7, 8"),
+        ([(1, 5), (2, 14), (6, 63.5), (7, 81)], r"line 7: .*integers"),
+        ([(1, 5), (2, 14), (6, 63)], r"landmark 7 .*has no barcode"),  # cut short
+    ],
+)
+def test_a_wrong_barcode_table_is_an_error_naming_it(tiny, rows, match):
+    _write(tiny / "Barcodes.dat", rows)
+    with pytest.raises(DatasetError, match=r"Barcodes\.dat") as err:
+        load_mrclam(tiny, 1)
+    assert err.match(match)
+
+
+def test_a_robot_among_the_landmarks_is_an_error(tiny):
+    _write(tiny / "Landmark_Groundtruth.dat", [(6, 1.0, 2.0, 0, 0), (2, -1.0, 0.5, 0, 0)])
+    with pytest.raises(DatasetError, match="landmark subject 2 is not a landmark"):
+        load_mrclam(tiny, 1)
+
+
+@pytest.mark.parametrize("name, row", [("Odometry", 2), ("Measurement", 3), ("Groundtruth", 1)])
+def test_a_stamp_out_of_order_names_file_and_line(tiny, name, row):
+    """A corrupt stamp is refused, not sorted into place (which would move a reading or
+    stretch the truth's span and interpolate across it)."""
+    path = tiny / f"Robot1_{name}.dat"
+    lines = path.read_text().splitlines(keepends=True)
+    fields = lines[4 + row].split()
+    fields[0] = str(T0 + 50.0)
+    lines[4 + row] = " ".join(fields) + "\n"
+    path.write_text("".join(lines))
+    with pytest.raises(DatasetError, match=rf"Robot1_{name}\.dat', line {4 + row + 2}: time"):
+        load_mrclam(tiny, 1)
+
+
+def test_options_refuse_a_robot_beyond_five():
+    with pytest.raises(ConfigError, match="robot must be <= 5"):
+        MrclamOptions(path="x", robot=9)
 
 
 def test_truth_that_misses_the_odometry_is_an_error(tiny):

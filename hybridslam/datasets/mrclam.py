@@ -184,8 +184,58 @@ def _require_rows(table: np.ndarray, path: str) -> np.ndarray:
     return table
 
 
+def _data_lines(path: str):
+    """The line numbers of ``path``'s data rows, in order (comments and blank lines skipped)."""
+    with open(path, encoding="utf-8", errors="replace") as fh:
+        return [n for n, line in enumerate(fh, start=1) if line.split("#", 1)[0].split()]
+
+
+def _barcodes(codes: np.ndarray, path: str) -> dict[int, int]:
+    """``Barcodes.dat`` as ``{barcode: subject}``: integers, each subject and barcode once."""
+    lines = _data_lines(path)
+    for row, (subject, code) in enumerate(codes):
+        if subject != np.round(subject) or code != np.round(code):
+            raise DatasetError(f"MRCLAM file '{path}', line {lines[row]}: subject and barcode "
+                               f"must be integers, got {subject:g} {code:g}")
+    for col, what in ((0, "subject"), (1, "barcode")):
+        values, first, counts = np.unique(codes[:, col], return_index=True, return_counts=True)
+        if np.any(counts > 1):
+            v = values[counts > 1][0]
+            rows = np.flatnonzero(codes[:, col] == v)
+            raise DatasetError(f"MRCLAM file '{path}': {what} {v:g} appears on lines "
+                               f"{', '.join(str(lines[r]) for r in rows)}; each must appear once")
+    return {int(b): int(s) for s, b in codes}
+
+
+def _check_landmarks(ids: np.ndarray, barcode_to_subject: dict, files: dict) -> None:
+    """Every landmark of ``Landmark_Groundtruth.dat`` is a landmark subject with a barcode (a
+    landmark without one would silently lose all its measurements)."""
+    have = set(barcode_to_subject.values())
+    path = files["Landmark_Groundtruth.dat"]
+    for subject in ids:
+        if subject != np.round(subject) or int(subject) in ROBOT_SUBJECTS:
+            raise DatasetError(f"MRCLAM file '{path}': landmark subject {subject:g} is not a "
+                               f"landmark's number (robots are {ROBOT_SUBJECTS})")
+        if int(subject) not in have:
+            raise DatasetError(f"MRCLAM landmark {int(subject)} of '{path}' has no barcode in "
+                               f"'{files['Barcodes.dat']}' (is the file cut short?)")
+
+
+def _require_time_order(table: np.ndarray, path: str) -> None:
+    """The rows' stamps never decrease; the first that does is named with its line."""
+    back = np.flatnonzero(np.diff(table[:, 0]) < 0) if len(table) > 1 else []
+    if len(back):
+        row = int(back[0]) + 1
+        raise DatasetError(f"MRCLAM file '{path}', line {_data_lines(path)[row]}: time "
+                           f"{table[row, 0]:.3f} s is before the row above's "
+                           f"{table[row - 1, 0]:.3f} s (the files are sorted by time: a "
+                           "corrupt stamp?)")
+
+
 def read_raw(dataset_dir: str | os.PathLike, robot: int) -> MrclamRaw:
-    """Read the five tables of ``robot`` (1-5) in ``dataset_dir``; rows sorted by time."""
+    """Read the five tables of ``robot`` (1-5) in ``dataset_dir``, checked: a row out of time
+    order, a repeated barcode or subject, a landmark without a barcode is a
+    :class:`DatasetError` naming the file (and the line)."""
     if (
         isinstance(robot, bool)
         or not isinstance(robot, int | np.integer)
@@ -202,18 +252,20 @@ def read_raw(dataset_dir: str | os.PathLike, robot: int) -> MrclamRaw:
         files[kind] = os.path.join(root, f"Robot{robot}_{kind}.dat")
 
     codes = _require_rows(read_table(files["Barcodes.dat"], 2), files["Barcodes.dat"])
-    barcode_to_subject = {int(b): int(s) for s, b in codes}
+    barcode_to_subject = _barcodes(codes, files["Barcodes.dat"])
     marks = _require_rows(
         read_table(files["Landmark_Groundtruth.dat"], 5), files["Landmark_Groundtruth.dat"]
     )
+    _check_landmarks(marks[:, 0], barcode_to_subject, files)
     odometry = _require_rows(read_table(files["Odometry"], 3), files["Odometry"])
     measurement = read_table(files["Measurement"], 4)
     truth = _require_rows(read_table(files["Groundtruth"], 4), files["Groundtruth"])
 
-    # The files are time-sorted; a stable sort keeps that order and repairs a shuffled copy.
-    odometry = odometry[np.argsort(odometry[:, 0], kind="stable")]
-    measurement = measurement[np.argsort(measurement[:, 0], kind="stable")]
-    truth = truth[np.argsort(truth[:, 0], kind="stable")]
+    # The files are time-sorted. A row out of order is a corrupt stamp, not a shuffle: sorting
+    # would move its reading (or, in the truth, stretch the span and interpolate across it).
+    for table, path in ((odometry, files["Odometry"]), (measurement, files["Measurement"]),
+                        (truth, files["Groundtruth"])):
+        _require_time_order(table, path)
     # Interpolation needs strictly increasing truth times: keep the first of equal stamps.
     truth = truth[np.concatenate([[True], np.diff(truth[:, 0]) > 0])]
     return MrclamRaw(
@@ -284,7 +336,8 @@ class MrclamOptions:
         if isinstance(self.dataset, bool) or not isinstance(self.dataset, int):
             raise ConfigError(f"dataset.dataset must be a dataset number (1-9), "
                               f"got {self.dataset!r}")
-        set_fields(self, robot=check_int("dataset", "robot", self.robot, lo=1))
+        set_fields(self, robot=check_int("dataset", "robot", self.robot, lo=1,
+                                         hi=max(ROBOT_SUBJECTS)))
         for name in ("odometry_std", "observation_std", "gain_correction"):
             value = getattr(self, name)
             if isinstance(value, list):  # what a YAML file or OmegaConf gives
@@ -336,8 +389,9 @@ def load_mrclam(
         ``odometry_cov``); the default is sized for the command's correlated error.
     observation_std : ``(range, bearing)`` [m, rad] (diagonal ``observation_cov``).
     time_shift_s : [s] added to odometry times; about +0.18 undoes the command's lead.
-    gain_correction : ``(v, omega)`` factors applied to the odometry; about (0.94, 0.94) undoes
-        the command's gains over seconds (measured true/command, see docs/datasets.md).
+    gain_correction : ``(v, omega)`` factors in (0, 10] applied to the odometry; about
+        (0.94, 0.94) undoes the command's gains over seconds (measured true/command, see
+        docs/datasets.md).
     split_at_measurements : False (the default): a measurement belongs to the last odometry
         step at or before its stamp, up to one odometry gap earlier (robot 1: 9 % of them more
         than 0.05 s, 1 % more than 0.45 s, where the log pauses for about 1 s). True: a step
@@ -351,9 +405,12 @@ def load_mrclam(
     odo_std = _std_pair("odometry_std", odometry_std)
     obs_std = _std_pair("observation_std", observation_std)
     gains = np.asarray(gain_correction, dtype=np.float64)
-    if gains.shape != (2,) or not np.all(np.isfinite(gains)):
+    # a factor of 0 stops the robot and a negative one reverses it: no correction of a gain
+    if gains.shape != (2,) or not np.all(np.isfinite(gains)) or np.any(gains <= 0) \
+            or np.any(gains > 10):
         raise ConfigError(
-            f"MRCLAM option 'gain_correction' must be two factors, got {gain_correction!r}"
+            "MRCLAM option 'gain_correction' must be two factors in (0, 10] (true motion over "
+            f"the command's, about 0.94), got {gain_correction!r}"
         )
     for name, value in (("start_s", start_s), ("time_shift_s", time_shift_s)):
         if not np.isfinite(value):

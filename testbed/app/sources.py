@@ -193,6 +193,8 @@ def from_dataset(s, collect=(), ev=None) -> Sourced:
     episode = episode_from_dataset(s.dataset, s.invalid_readings)
     extra = {"filter_initial_pose": episode.initial_pose.tolist(),
              "invalid_readings": episode.meta.get("invalid_readings")}
+    if "load_report" in episode.meta:  # what the loader kept and dropped (MRCLAM's LoadReport)
+        extra["load_report"] = episode.meta["load_report"]
     world_name = str(episode.meta.get("world_name") or s.dataset.get("name"))
     return Sourced(episode, None, extra, world_name, None, recorded=True)
 
