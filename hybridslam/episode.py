@@ -144,6 +144,9 @@ class Episode:
                 # True/False would silently become ids or readings 1/0
                 want = "integers" if np.issubdtype(kind, np.integer) else "numbers"
                 raise EpisodeError(f"episode field '{name}' is boolean; it must hold {want}")
+            if np.iscomplexobj(arr):  # the cast would drop the imaginary part
+                raise EpisodeError(f"episode field '{name}' is complex ({arr.dtype}); it must "
+                                   "hold real numbers")
             if np.issubdtype(kind, np.integer) and arr.size and not np.issubdtype(
                 arr.dtype, np.integer
             ):
@@ -151,6 +154,11 @@ class Episode:
                     raise EpisodeError(
                         f"episode field '{name}' must hold integers, got {arr.dtype}"
                     )
+            # beyond int64 the cast wraps (2**64 - 1 would become -1, "unknown association")
+            if np.issubdtype(kind, np.integer) and arr.size and arr.dtype.kind in "uf" and (
+                    arr.max() > np.iinfo(np.int64).max or arr.min() < np.iinfo(np.int64).min):
+                raise EpisodeError(f"episode field '{name}' holds integers beyond the int64 "
+                                   f"range (up to {arr.max():g})")
             dtype = np.int64 if np.issubdtype(kind, np.integer) else np.float64
             try:
                 setattr(self, name, np.array(arr, dtype=dtype))
@@ -443,7 +451,11 @@ def load_episode(path: str | os.PathLike, *, invalid_readings: str = "error") ->
             raise EpisodeError(f"episode file '{path}': field 'meta_json' must hold a JSON "
                                f"object, got a JSON {type(meta).__name__}")
     known = set(_REQUIRED) | set(_OPTIONAL)
-    kw = {name: value for name, value in contents.items() if name in known}
+    unknown = sorted(set(contents) - known)
+    if unknown:  # a misspelt optional field would be dropped without a word (truth_poses)
+        raise EpisodeError(f"episode file '{path}' holds unknown field(s) {', '.join(unknown)}; "
+                           f"the fields are {', '.join(sorted(known))} and meta_json")
+    kw = dict(contents)
     return cleaned_episode(kw, meta, invalid_readings, where=f"episode file '{path}'")
 
 

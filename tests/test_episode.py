@@ -132,6 +132,18 @@ def test_integer_fields_reject_nan_and_fractions():
         _episode(obs_id=_fields()["obs_id"] + 0.5)
 
 
+def test_integer_fields_reject_values_beyond_int64_and_complex_numbers():
+    ids = _fields()["obs_id"].astype(np.uint64)
+    ids[0] = np.iinfo(np.uint64).max  # the cast would make it -1: "unknown association"
+    with pytest.raises(EpisodeError, match="'obs_id'.*int64"):
+        _episode(obs_id=ids)
+    with pytest.raises(EpisodeError, match="'obs_id'.*int64"):
+        _episode(obs_id=np.where(np.arange(9) == 0, 1e20, _fields()["obs_id"]))
+    with pytest.raises(EpisodeError, match="'odometry' is complex"):
+        _episode(odometry=_fields()["odometry"] + 1j)
+    assert _episode(obs_id=_fields()["obs_id"].astype(np.uint32)).obs_id.dtype == np.int64
+
+
 def test_unsorted_obs_step():
     steps = _fields()["obs_step"].copy()
     steps[[0, -1]] = steps[[-1, 0]]
@@ -225,6 +237,15 @@ def test_missing_required_field_in_file(tmp_path):
     path = tmp_path / "partial.npz"
     np.savez(path, **arrays)
     with pytest.raises(EpisodeError, match=r"partial\.npz.*obs_bearing"):
+        load_episode(path)
+
+
+def test_unknown_field_in_file_is_named(tmp_path):
+    arrays = _episode().arrays()
+    arrays["truth_poses"] = arrays.pop("truth_pose")  # misspelt: the run would lose its truth
+    path = tmp_path / "typo.npz"
+    np.savez(path, **arrays)
+    with pytest.raises(EpisodeError, match=r"typo\.npz.*unknown field\(s\) truth_poses"):
         load_episode(path)
 
 
