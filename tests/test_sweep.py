@@ -171,3 +171,23 @@ def test_failed_and_missing_jobs_are_listed_on_the_first_line(base_sweep, tmp_pa
     first = out.stdout.splitlines()[0]
     assert first.startswith("jobs: INCOMPLETE: 2 of 12 jobs failed or missing")
     assert "#4 failed" in first and "#7 missing" in first
+
+
+def test_a_job_that_failed_after_writing_its_metrics_is_failed_not_data(base_sweep, tmp_path):
+    """metrics.json is written before the plots; a job that raised there (or was killed) has
+    it, but its run_status.json says how it ended: such a job is failed and enters no mean."""
+    tmp, _ = base_sweep
+    copy = tmp_path / "copy"
+    shutil.copytree(tmp / "base", copy)
+    marker = json.loads((copy / "4" / "run_status.json").read_text())
+    (copy / "4" / "run_status.json").write_text(json.dumps(dict(marker, status="failed")))
+    out = report(copy, "--no-figures", "--out", str(tmp_path / "r"))
+    assert out.returncode == 0, out.stderr
+    first = out.stdout.splitlines()[0]
+    assert first.startswith("jobs: INCOMPLETE: 1 of 12 jobs failed or missing"), first
+    assert "#4 failed" in first and "left out" not in first
+    # without the sweep's multirun.yaml nothing lists it as failed: it is named as left out
+    (copy / "multirun.yaml").unlink()
+    out = report(copy, "--no-figures", "--out", str(tmp_path / "r2"))
+    first = out.stdout.splitlines()[0]
+    assert "1 run(s) left out of the means" in first and "4 failed" in first, first

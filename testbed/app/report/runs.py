@@ -6,9 +6,11 @@ the job's own overrides, from which the run's label is made. A sweep folder hold
 ``multirun.yaml``; from its ``hydra.sweeper.params`` and ``hydra.overrides.task`` the jobs the
 sweep launched are listed again, exactly as Hydra's basic sweeper lists them
 (:meth:`BasicSweeper.split_arguments`), and each is matched with the job folder that has the
-same overrides: *done* (it has ``metrics.json``), *failed* (its folder exists without one: the
-job raised, was killed or is still running, said ``running`` when its process is alive on this
-host) or *missing* (no folder: never started).
+same overrides: *done* (it has ``metrics.json`` and its ``run_status.json``, if any, says it
+finished), *failed* (its folder exists without them: the job raised, was killed or is still
+running, said ``running`` when its process is alive on this host; a job that raised after
+writing its metrics, while writing its plots, is failed too) or *missing* (no folder: never
+started). Only finished runs enter a mean.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ from pathlib import Path
 
 from hybridslam.errors import HybridSlamError
 
-from ..rundir import is_run_control, read_status
+from ..rundir import FINISHED, is_run_control, read_status
 
 __all__ = ["JobStatus", "ReportError", "Run", "job_status", "load_runs"]
 
@@ -101,10 +103,19 @@ def _job_overrides(folder: Path) -> list:
     return _overrides(folder)
 
 
+def _unfinished(job: Path) -> str | None:
+    """The status of ``job``'s ``run_status.json`` when it says the job did not finish
+    (``running``, ``failed``, ``interrupted``: its ``metrics.json``, written before the plots,
+    may be there all the same), else None (finished, or an older run without a marker)."""
+    st = (read_status(job) or {}).get("status", "complete")
+    return None if st in FINISHED else str(st)
+
+
 def load_runs(folders, status: JobStatus | None = None) -> list[Run]:
     """Every ``metrics.json`` below each of ``folders``, checked (see the module docstring),
     whose ``status`` is ``complete`` (or unset: older runs); the others are recorded in
-    ``status.incomplete`` and left out."""
+    ``status.incomplete`` and left out, as are the runs whose marker says they did not finish
+    (:func:`job_status` lists those among the failed jobs)."""
     runs = []
     for folder in folders:
         folder = Path(folder)
@@ -116,6 +127,12 @@ def load_runs(folders, status: JobStatus | None = None) -> list[Run]:
             except (OSError, json.JSONDecodeError) as err:
                 raise ReportError(f"'{path}' is not readable JSON: {err}") from err
             m = _metrics_of(path, m)
+            ended = _unfinished(path.parent)
+            if ended is not None:
+                if status is not None and path.parent.resolve() not in {
+                        (sweep / str(n)).resolve() for sweep, n, _ in status.failed}:
+                    status.incomplete.append((path, ended, ["its run_status.json says so"]))
+                continue
             if m.get("status", "complete") != "complete":
                 if status is not None:
                     status.incomplete.append((path, m["status"],
@@ -243,6 +260,6 @@ def job_status(folders) -> JobStatus:
                 where = found.get(_job_id(job))
                 if where is None:
                     status.missing.append((sweep, num, job))
-                elif not (where / "metrics.json").is_file():
+                elif not (where / "metrics.json").is_file() or _unfinished(where):
                     status.failed.append((sweep, num, job))
     return status
