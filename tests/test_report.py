@@ -201,6 +201,37 @@ def test_the_nees_figure_averages_one_row_per_run_so_its_band_holds():
                                   [1.0, 10.0, 100.0, np.nan])
 
 
+def test_the_nees_band_counts_episodes_not_the_filter_seeds_that_share_them():
+    # 3 filter seeds of one episode share its noise: here their NEES are identical. The mean
+    # over E episodes then lies in nees_band(3, E) about 95 % of the times, while the band of
+    # 3E runs, as if the seeds were independent, is too narrow for it
+    from hybridslam.metrics import nees_band
+    from testbed.app.report.figures import episode_anees_at
+
+    rng = np.random.default_rng(4)
+    episodes, rows = 20, 960
+    t = np.linspace(0.0, 96.0, rows)
+    times = np.linspace(0.8, 95.2, 60)
+    data = []
+    for _ in range(episodes):
+        nees = rng.chisquare(3, rows)
+        data.append([(t, nees)] * 3)
+    anees, n = episode_anees_at(data, times)
+    assert np.all(n == episodes)
+
+    def share(band):
+        return np.mean((anees >= band[0]) & (anees <= band[1]))
+
+    assert share(nees_band(3, episodes)) > 0.85
+    assert share(nees_band(3, 3 * episodes)) < 0.85
+    # an episode that ended early leaves the later times' count
+    short = [(np.array([0.0, 1.0]), np.array([3.0, 6.0]))]
+    long = [(np.array([0.0, 1.0, 2.0]), np.array([1.0, 2.0, 4.0]))] * 2
+    a, n = episode_anees_at([short, long], [0.1, 1.9, 2.0])
+    np.testing.assert_array_equal(n, [2, 1, 1])
+    np.testing.assert_allclose(a, [2.0, 4.0, 4.0])
+
+
 def test_a_run_is_labelled_by_its_marker_not_by_a_rewritten_hydra_folder(tmp_path):
     # a resume refused because the sweep was relaunched in another order has already had
     # Hydra rewrite .hydra/overrides.yaml of the folder; the run's own marker says what it is

@@ -4,8 +4,9 @@
   analysis), one panel per RMSE metric;
 - ``paired``: per-episode differences ``variant - baseline`` of the robot RMSE (each dot an
   episode, the bar its mean; left of zero: better than the baseline);
-- ``nees``: the pose NEES averaged over a variant's runs (ANEES) at each time bin's centre, one
-  value per run (:func:`anees_at`), with the 95 % band of an average of that many runs
+- ``nees``: the pose NEES averaged (ANEES) at each time bin's centre, one value per run
+  (:func:`anees_at`), over an episode's filter seeds and then over the episodes
+  (:func:`episode_anees_at`), with the 95 % band of an average of that many episodes
   (:func:`hybridslam.metrics.nees_band`), log scale;
 - ``study``: for a parameter study (labels ``VARIANT key=value`` with one numeric key), each
   RMSE against the parameter with error bars;
@@ -137,26 +138,48 @@ def anees_at(series, times) -> np.ndarray:
         return sums / counts
 
 
+def episode_anees_at(episodes, times) -> tuple[np.ndarray, np.ndarray]:
+    """``(anees, n)`` at each of ``times``: the mean over episodes of each episode's ANEES over
+    its filter seeds (:func:`anees_at`), and ``n`` the episodes with a value there. The seeds
+    of one episode share its noise and their NEES are correlated, so the band of an average
+    applies to the ``n`` independent episodes, not to the runs (an episode's mean over seeds
+    varies no more than one run's NEES, which keeps ``nees_band(3, n)`` conservative).
+    ``episodes``: a list of per-episode ``[(t, nees), ...]``."""
+    per = np.array([anees_at(runs, times) for runs in episodes], dtype=float).reshape(
+        len(episodes), np.size(times))
+    n = np.sum(np.isfinite(per), axis=0)
+    with np.errstate(invalid="ignore"):
+        return np.nansum(per, axis=0) / n, n
+
+
 def fig_nees(path, g, bins: int = 60):
-    series = {lab: [s for rs in g.runs[lab].values() for r in rs
-                    if (s := _nees_series(r)) is not None] for lab in g.order}
+    series = {lab: [v for rs in g.runs[lab].values()
+                    if (v := [s for r in rs if (s := _nees_series(r)) is not None])]
+              for lab in g.order}
     series = {k: v for k, v in series.items() if v}
     if not series:
         return False
-    t_max = max(float(t[-1]) for v in series.values() for t, _ in v)
+    t_max = max(float(t[-1]) for v in series.values() for runs in v for t, _ in runs)
     edges = np.linspace(0.0, t_max, bins + 1)
     centres = 0.5 * (edges[:-1] + edges[1:])
     plt = _plt()
     fig, ax = plt.subplots(figsize=(8, 4))
+    bands = {}
     for lab, v in series.items():
-        ax.plot(centres, anees_at(v, centres), lw=1.2, label=f"{lab} ({len(v)} runs)")
-    # one band per number of runs among the labels (usually one): the band of R runs' average
-    for i, runs in enumerate(sorted({len(v) for v in series.values()})):
-        lo, hi = nees_band(3, runs)
-        ax.axhspan(lo, hi, color="green", alpha=0.15 / (1 + i), label=f"95 % band, {runs} runs")
+        anees, n = episode_anees_at(v, centres)
+        ax.plot(centres, anees, lw=1.2,
+                label=f"{lab} ({len(v)} episodes, {sum(map(len, v))} runs)")
+        bands.setdefault(tuple(n), lab)
+    # the 95 % band of an average over the episodes that reach each time (usually one band)
+    for i, n in enumerate(bands):
+        counts = np.array(n)
+        lo, hi = (np.array(b) for b in zip(*(nees_band(3, int(c)) if c else (np.nan, np.nan)
+                                             for c in counts), strict=True))
+        ax.fill_between(centres, lo, hi, color="green", alpha=0.15 / (1 + i), lw=0,
+                        label=f"95 % band, {max(counts)} episodes")
     ax.set_yscale("log")
     ax.set_xlabel("time [s]")
-    ax.set_ylabel("pose NEES, mean over runs (ANEES)")
+    ax.set_ylabel("pose NEES, mean over episodes (ANEES)")
     ax.legend(fontsize=7, ncol=2)
     ax.set_title(f"{g.name}: NEES over time", loc="left", fontsize=9)
     fig.tight_layout()
