@@ -26,10 +26,12 @@ under every distance. R independent runs of it (seeds ``s, s + 1, ...``) pooled 
   ``rmse_pose_post_m = sqrt(max(msd, 0))``; the same for the landmarks over the ids the
   estimate shares with the pool (``reference_mc_landmarks_m`` over all the pool's ids).
 
-A run whose filter seed is one of the reference seeds shares that reference run's first draws
-(the first step's motion noise of its first M particles); the streams part from the second
-step on, as the two draw different numbers of normals. Filter seeds apart from the reference
-seeds avoid even that.
+A run of the reference's own filter (FastSLAM 1.0 with as many particles and its settings)
+whose filter seed is one of the reference seeds *is* that reference run, bit for bit; the app
+refuses to score it (``testbed.app.reference``). With other particle counts such a run shares
+that reference run's first draws (the first step's motion noise of its first M particles);
+the streams part from the second step on, as the two draw different numbers of normals.
+Filter seeds apart from the reference seeds avoid even that.
 
 The reference's expectation is the posterior mean up to the large filter's own bias (order
 1/M, shared by every run of it): pooling removes the reference's variance, not that bias.

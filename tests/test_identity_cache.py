@@ -255,6 +255,14 @@ def test_reference_runs_pool_independent_references_and_measure_their_error(tmp_
     assert "2 runs, one run's Monte Carlo error" in capsys.readouterr().out
     with pytest.raises(ConfigError, match="reference_runs"):
         run(compose_cfg(*over, "reference_runs=0"), tmp_path / "zero", over)
+    # the reference's own filter at a reference seed is that reference run: refused
+    same = [o for o in over if not o.startswith("variant.particles")]
+    same += ["variant=fastslam1", "variant.particles=300", "filter_seed=1"]
+    with pytest.raises(ConfigError, match="reference run 1 itself"):
+        run(compose_cfg(*same, "reference_runs=2"), tmp_path / "same", same)
+    apart = run(compose_cfg(*same[:-1], "filter_seed=2", "reference_runs=2"),
+                tmp_path / "apart", same)
+    assert apart["msd_pose_post_m2"] is not None
 
 
 def test_reference_distances_are_zero_against_itself_and_measure_offsets():

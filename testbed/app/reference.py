@@ -128,6 +128,17 @@ def reference_metrics(episode, result, nominal_noise, options, mode: str) -> dic
                                               options.reference_particles, seed,
                                               options.cache, options.cache_dir)
                            for seed in seeds), strict=True)
+    for seed, r in zip(seeds, refs, strict=True):
+        if r["pose_mean"].shape == result.pose_mean.shape and np.array_equal(
+                r["pose_mean"], result.pose_mean):
+            # the reference's own filter at one of its seeds: a reference run, not a sample
+            # apart from the pool (its msd would come out low by a factor (R - 2) / R)
+            raise ConfigError(
+                f"this run is reference run {seed} itself (FastSLAM 1.0 with "
+                f"{options.reference_particles} particles at filter_seed {seed}): its distance "
+                "to the reference measures nothing; give a filter_seed outside "
+                f"{options.reference_seed}..{options.reference_seed + options.reference_runs - 1}"
+                " or another reference_seed")
     ref = pool_references([r["pose_mean"] for r in refs], [r["landmark_ids"] for r in refs],
                           [r["landmark_mean"] for r in refs])
     out = posterior_distances(result.pose_mean, result.landmark_ids, result.landmark_mean, ref,
