@@ -57,8 +57,10 @@ def mean_margin(values, confidence: float = 0.95) -> tuple[float, float]:
 def percentage_error(baseline, variant):
     """``(baseline - variant) / baseline * 100`` [%], elementwise.
 
-    Positive: the variant's error is that many percent below the baseline's. A zero baseline
-    gives NaN (the ratio is undefined, and a table should show that rather than fail).
+    Positive: the variant's error is that many percent below the baseline's. A baseline that
+    is not positive gives NaN: at zero the ratio is undefined, and below zero (an unbiased
+    squared distance such as ``msd_pose_post_m2`` can come out negative) its sign would turn
+    over, a farther variant reading as better. A table should show that rather than fail.
 
     Parameters
     ----------
@@ -71,7 +73,7 @@ def percentage_error(baseline, variant):
     b = np.asarray(baseline, dtype=np.float64)
     v = np.asarray(variant, dtype=np.float64)
     with np.errstate(divide="ignore", invalid="ignore"):
-        out = np.where(b == 0.0, np.nan, (b - v) / np.where(b == 0.0, 1.0, b) * 100.0)
+        out = np.where(b > 0.0, (b - v) / np.where(b > 0.0, b, 1.0) * 100.0, np.nan)
     return float(out) if out.ndim == 0 else out
 
 

@@ -272,6 +272,19 @@ def test_a_key_some_runs_set_and_others_leave_at_default_splits_the_labels(tmp_p
     assert sorted(g.runs) == ["fastslam1", "fastslam1 resample_threshold=0.5"]
 
 
+def test_one_label_at_two_particle_counts_is_split_not_averaged(tmp_path):
+    # a partner recalibrated in its conf file between two sweeps: the same variant name and
+    # overrides, another particle count
+    for seed in range(3):
+        _write(tmp_path / "a", "fastslam1_eq_rm", seed, 1.0, particles=1000)
+        _write(tmp_path / "b", "fastslam1_eq_rm", seed, 2.0, particles=1500, filter_seed=7)
+    for d in [*(tmp_path / "a").iterdir(), *(tmp_path / "b").iterdir()]:
+        (d / ".hydra").mkdir()
+        (d / ".hydra" / "overrides.yaml").write_text("- variant=fastslam1_eq_rm\n")
+    g = build_groups(load_runs([tmp_path / "a", tmp_path / "b"]))[0]
+    assert sorted(g.runs) == ["fastslam1_eq_rm@1000", "fastslam1_eq_rm@1500"]
+
+
 def test_a_job_marked_running_is_running_only_while_its_process_lives(tmp_path):
     import os
     import socket

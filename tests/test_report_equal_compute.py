@@ -131,3 +131,20 @@ def test_the_cpu_ratio_uses_the_episodes_the_accuracy_uses(tmp_path, capsys):
     row = next(line for line in capsys.readouterr().out.splitlines() if "| truth |" in line)
     cells = [c.strip() for c in row.split("|")]
     assert cells[3] == "3" and cells[9] == "0.80"
+
+
+def test_a_metric_some_runs_lack_is_left_out_with_a_note(tmp_path, capsys):
+    runs = _sweep(tmp_path)
+    # one run of the method without its reference distance (as a run whose reference failed)
+    path = next(p for p in runs.rglob("metrics.json") if "fastslam1_rm-2-0" in str(p))
+    import json
+    m = json.loads(path.read_text())
+    m["rmse_pose_ref_m"] = None
+    path.write_text(json.dumps(m))
+    assert main([str(runs)]) == 0
+    out = capsys.readouterr().out
+    assert not any("| reference |" in line and "fastslam1_eq_rm" in line
+                   for line in out.splitlines())
+    assert ("fastslam1_rm against fastslam1_eq_rm: rmse_pose_ref_m left out, 1 of their 24 "
+            "runs lack it") in out
+    assert any("| truth |" in line and "fastslam1_eq_rm" in line for line in out.splitlines())

@@ -37,6 +37,8 @@ def test_percentage_error_sign_convention():
     np.testing.assert_allclose(out[[0, 2]], [75.0, 0.0])
     assert np.isnan(out[1])
     assert np.isnan(percentage_error(0.0, 0.0))
+    # a negative baseline (an unbiased squared distance) would turn the sign over: +250 %
+    assert np.isnan(percentage_error(-0.2, 0.3))
 
 
 def test_paired_wilcoxon():

@@ -92,8 +92,10 @@ def _cpu(g: Group, label: str, episodes=None) -> float:
                           for r in _runs(g, label, episodes)]))
 
 
-def comparisons(g: Group, target: str | None = None) -> tuple[list[dict], list[dict]]:
-    """(one row per method, metric and partner; one row per label: what it got)."""
+def comparisons(g: Group, target: str | None = None, notes: list | None = None
+                ) -> tuple[list[dict], list[dict]]:
+    """(one row per method, metric and partner; one row per label: what it got). A metric
+    that some of a comparison's runs lack leaves its row out, with a line in ``notes``."""
     rows, costs, seen = [], [], []
     tgt = target if target in g.runs else None
     for method in (lab for lab in g.order if lab in SHORT):
@@ -102,9 +104,12 @@ def comparisons(g: Group, target: str | None = None) -> tuple[list[dict], list[d
             # accuracy and time on the episodes both ran, so that one ratio fits one row
             episodes = sorted(set(g.runs[method]) & set(g.runs[partner]))
             for metric, name in METRICS.items():
-                if not episodes or not all(math.isfinite(_value(r, metric))
-                                           for lab in (method, partner)
-                                           for r in _runs(g, lab, episodes)):
+                runs = [r for lab in (method, partner) for r in _runs(g, lab, episodes)]
+                lacking = sum(not math.isfinite(_value(r, metric)) for r in runs)
+                if not episodes or lacking:
+                    if episodes and lacking < len(runs) and notes is not None:
+                        notes.append(f"{method} against {partner}: {metric} left out, "
+                                     f"{lacking} of their {len(runs)} runs lack it")
                     continue
                 a, _ = _per_episode(g.runs[method], episodes, metric)
                 b, _ = _per_episode(g.runs[partner], episodes, metric)
@@ -210,8 +215,10 @@ def _mm(x) -> str:
 def markdown(groups, target=None) -> str:
     lines = []
     for g in groups:
-        rows, costs = comparisons(g, target)
+        notes = []
+        rows, costs = comparisons(g, target, notes)
         if not rows:
+            lines += [f"- {g.name}: {n}" for n in notes]
             continue
         lines += [f"## {g.name}", "", "| method (M = 100) | metric [m] | n | method | "
                   "FastSLAM at its time | | method better on | p | its CPU / method's |",
@@ -229,7 +236,7 @@ def markdown(groups, target=None) -> str:
             lines.append(f"| {c['label']} | {c['runs']} | {m} | "
                          f"{c['cpu_us']:.0f} | {c['nees_median']:.3g} | {c['ancestors']:.1f} | "
                          f"{c['truth']:.2f} |" + (f" {c['vs_target']:.2f} |" if target else ""))
-        lines.append("")
+        lines += ["", *(f"- {n}" for n in notes), *([""] if notes else [])]
     return "\n".join(lines) or "no method with an equal-compute partner in these runs\n"
 
 

@@ -85,7 +85,13 @@ def labels(runs: list[Run]) -> list[str]:
         elif not r.overrides and len(counts[r.metrics["variant"]]) > 1:
             label += f"@{r.metrics['particles']}"
         out.append(label)
-    return out
+    # one label, runs of several particle counts (a partner recalibrated in its conf file
+    # between two sweeps): never averaged together
+    per_label = defaultdict(set)
+    for label, r in zip(out, runs, strict=True):
+        per_label[label].add(r.metrics["particles"])
+    return [f"{label}@{r.metrics['particles']}" if len(per_label[label]) > 1 else label
+            for label, r in zip(out, runs, strict=True)]
 
 
 @dataclass
