@@ -134,3 +134,13 @@ def test_what_is_left_out_is_said_and_the_rest_still_reported(tmp_path, capsys):
     with pytest.raises(SystemExit):
         main([str(one), "--out", str(tmp_path / "file")])
     assert "is not a directory" in capsys.readouterr().err
+
+
+def test_a_range_reaching_past_the_curve_is_marked():
+    from testbed.app.report.posterior import _equivalent_text
+
+    p = {"msd": 2.0, "equivalent_cpu": 50.0, "equivalent_range": (30.0, 80.0),
+         "extrapolated": False, "range_extrapolated": True}
+    assert _equivalent_text(p) == "50 (30-80) range extrapolated"
+    assert _equivalent_text(dict(p, range_extrapolated=False)) == "50 (30-80)"
+    assert _equivalent_text(dict(p, extrapolated=True)) == "50 (30-80) extrapolated"

@@ -15,10 +15,12 @@ Every other label on those episodes is then placed on it:
   t margin, and ``rms = sqrt(msd)`` [m] (the mean of the unbiased squares, then the root);
 - ``equivalent CPU``: the curve's CPU time at that msd, ``(msd / a)^(1 / b)``, the curve
   refitted on the episodes the label shares with every curve point, with a 95 % bootstrap range
-  (episodes resampled, label and curve together, so the pairing and the curve's own error both
-  enter); ``worth = equivalent CPU / its own CPU``: above 1 the label reaches its accuracy for
-  less compute than the curve, below 1 it pays more. Outside the curve's CPU range the
-  equivalent is extrapolated and marked so; a label within the pool's own error (msd <= 0) has
+  (episodes resampled, label and curve together, so the pairing and the curve's own msd error
+  both enter; the curve's CPU times stay at their means, which vary far less);
+  ``worth = equivalent CPU / its own CPU``: above 1 the label reaches its accuracy for less
+  compute than the curve, below 1 it pays more. Outside the curve's CPU range the
+  equivalent is extrapolated and marked so (``range extrapolated`` where only the bootstrap
+  range reaches outside); a label within the pool's own error (msd <= 0) has
   none.
 
 The curve's labels are those whose label without the particle count (:func:`curve_key`) is
@@ -163,7 +165,7 @@ def placements(g: Group, curve: str) -> Placement:
 def _place(g: Group, lab: str, episodes, points, cpu_range) -> dict:
     """The label on the curve refitted on its episodes; the 95 % range of its equivalent CPU
     from a bootstrap over those episodes (label and curve resampled together, so the pairing
-    and the curve's own error both enter)."""
+    and the curve's own msd error both enter; its CPU times are held at their means)."""
     p = _point(g, lab, episodes)
     cpu = [q["cpu"] for q in points]
     a, b = curve_fit(cpu, [q["msd"] for q in points])
@@ -174,15 +176,22 @@ def _place(g: Group, lab: str, episodes, points, cpu_range) -> dict:
     p["equivalent_range"] = (math.nan, math.nan)
     if len(episodes) > 1 and math.isfinite(p["equivalent_cpu"]):
         def statistic(own, *curve):
-            eq = _equivalent(float(np.mean(own)), *curve_fit(cpu, [np.mean(c) for c in curve]))
-            # a resample whose msd falls to <= 0 has no equivalent: unbounded
-            return eq if math.isfinite(eq) else math.inf
+            if not np.mean(own) > 0:  # the label within the pool's error: unbounded above
+                return math.inf
+            # a curve point resampled to <= 0 is left out, as from the fit itself
+            kept = [(c, np.mean(m)) for c, m in zip(cpu, curve, strict=True) if np.mean(m) > 0]
+            if len(kept) < 2:
+                return math.nan
+            return _equivalent(float(np.mean(own)), *curve_fit(*zip(*kept, strict=True)))
 
         ci = bootstrap((p["per_episode"], *(q["per_episode"] for q in points)), statistic,
                        paired=True, vectorized=False, n_resamples=BOOTSTRAP,
                        method="percentile", random_state=np.random.default_rng(0)
                        ).confidence_interval
         p["equivalent_range"] = (float(ci.low), float(ci.high))
+    p["range_extrapolated"] = (not p["extrapolated"] and any(
+        math.isfinite(v) and not cpu_range[0] <= v <= cpu_range[1]
+        for v in p["equivalent_range"]))
     return p
 
 
@@ -203,7 +212,9 @@ def _equivalent_text(p: dict) -> str:
     lo, hi = p["equivalent_range"]
     rng = ("range n/a" if not math.isfinite(lo) else
            f"{lo:.0f}-{hi:.0f}" if math.isfinite(hi) else f"{lo:.0f}-unbounded")
-    return f"{p['equivalent_cpu']:.0f} ({rng})" + (" extrapolated" if p["extrapolated"] else "")
+    return f"{p['equivalent_cpu']:.0f} ({rng})" + (
+        " extrapolated" if p["extrapolated"] else
+        " range extrapolated" if p.get("range_extrapolated") else "")
 
 
 def markdown(placed_groups, curve: str) -> str:
