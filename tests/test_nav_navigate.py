@@ -89,6 +89,16 @@ def test_navigate_config_errors():
         build_settings(compose_cfg("world=forest", "task=navigate", "task.goal_tolerance=-1"))
     with pytest.raises(ConfigError, match="planner"):
         build_settings(compose_cfg("world=forest", "task=navigate", "planner.planner=astar"))
+    # a goal in or next to a tree: the planner would shrink its disc and drive through it
+    with pytest.raises(ConfigError, match=r"goal 0 \(8, 4.1\) 0.10 m from landmark"):
+        build_settings(compose_cfg("world=simple", "task=navigate", "task.goals=[[8.0,4.1]]"))
+    with pytest.raises(ConfigError, match="goal 1 .*needs >= 1.37 m"):
+        build_settings(compose_cfg("world=simple", "task=navigate",
+                                   "task.goals=[[5,5],[8.0,5.0]]"))
+    with pytest.raises(ConfigError, match="pairs"):  # not two goals (1, 2) and (3, 4)
+        build_settings(compose_cfg("world=simple", "task=navigate", "task.goals=[[1,2,3,4]]"))
+    with pytest.raises(ConfigError, match="goal_threshold=0.6 m must be below"):
+        build_settings(compose_cfg("world=forest", "task=navigate", "planner.goal_threshold=0.6"))
     s = build_settings(compose_cfg("world=simple", "task=navigate", "task.goals=[[5,5]]"))
     assert np.array_equal(s.task.goal_array(s.world.goals), [[5.0, 5.0]])
     assert build_settings(compose_cfg("world=webmap")).task is None

@@ -85,6 +85,29 @@ def test_an_approximate_plan_is_retried_at_the_period():
     assert nav.plans[1].t == pytest.approx(8.0)
 
 
+def test_the_end_of_an_approximate_plan_is_replanned_without_a_period():
+    # replan_period_s = 0 ("never by period"): a plan that stopped 15 m short left the robot
+    # standing at its end for the rest of the run
+    # (at 1 m/s the robot stops within jump_m past a path's end: no jump replans it)
+    nav = Navigator([[20.0, 0.0]], NavigateConfig(speed=1.0),
+                    PlannerConfig(iterations=300, replan_period_s=0.0),
+                    ControllerConfig(), DT, FixedMap(), ROBOT_R, CYL_R, 0)
+    calls = []
+
+    def plan(start, goal, obs, bounds, seed):
+        calls.append(round(nav._k * DT - DT, 6))
+        if len(calls) < 3:  # two approximate plans, each ending 1 m further
+            return PlanResult(np.array([start, [4.0 + len(calls), 0.0]]), False, 1, 0.0)
+        return PlanResult(np.array([start, goal]), True, 1, 0.0)
+
+    nav.planner.plan = plan
+    drive(nav, [0, 0, 0], 30.0)
+    assert reasons(nav)[:3] == ["initial", "approximate", "approximate"]
+    assert nav.done and nav.visited == 1
+    # the second retry waits 2 s after the second approximate plan, not 1
+    assert calls[2] - calls[1] >= 2.0 - 1e-9 and calls[1] - calls[0] >= 1.0
+
+
 def test_an_estimate_jump_along_the_path_keeps_it_a_jump_off_it_replans():
     nav = navigator([[40.0, 0.0]])
     pose = drive(nav, [0, 0, 0], 2.0)

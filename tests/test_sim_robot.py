@@ -137,3 +137,26 @@ def test_a_kidnapping_moves_the_axle_by_the_configured_displacement(tmp_path):
     assert faults.counts["kidnapped_at_step"] == 1
     np.testing.assert_allclose(after[:2] - before[:2], [3.0, 2.0], atol=1e-6)
     assert after[2] - before[2] == pytest.approx(0.5, abs=1e-6)
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("gap, touching", [(0.005, False), (0.01, False), (-0.005, True)])
+def test_a_contact_is_a_touch_not_a_near_miss(tmp_path, gap, touching):
+    # pybullet's manifold holds points up to about 2 cm apart; only a signed distance <= 0 is a
+    # contact (a cylinder 5 mm ahead of the chassis counted as a collision before 2026-12-22)
+    import dataclasses
+
+    from testbed.nav.metrics import footprint_clearance
+
+    cfg = RobotConfig()
+    world = load_world(world_path("simple"))
+    front = cfg.chassis_length - cfg.chassis_rear
+    lm = np.array([[front + world.landmark_radius + gap, 0.0]])
+    world = dataclasses.replace(world, landmarks=lm, landmark_ids=np.array([0]))
+    with World() as w:
+        w.build(world, cfg, tmp_path)
+        w.settle(0.5)
+        clearance = footprint_clearance(w.robot_pose()[None], lm, world.landmark_radius, cfg)[0]
+        contacts = w.landmark_contacts()
+    assert (clearance > 0) == (not touching)
+    assert contacts.tolist() == ([0] if touching else [])

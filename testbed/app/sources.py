@@ -194,7 +194,9 @@ def from_dataset(s, collect=(), ev=None) -> Sourced:
     extra = {"filter_initial_pose": episode.initial_pose.tolist(),
              "invalid_readings": episode.meta.get("invalid_readings")}
     if "load_report" in episode.meta:  # what the loader kept and dropped (MRCLAM's LoadReport)
-        extra["load_report"] = episode.meta["load_report"]
+        # without the folder, which names this machine (the config has the path given)
+        extra["load_report"] = {k: v for k, v in episode.meta["load_report"].items()
+                                if k != "dataset_dir"}
     world_name = str(episode.meta.get("world_name") or s.dataset.get("name"))
     return Sourced(episode, None, extra, world_name, None, recorded=True)
 

@@ -15,7 +15,9 @@ steering pose (truth, or the estimate in closed loop):
   ``jump_m`` more than the commanded motion in one step: ``jump``) and every
   ``replan_period_s`` (``period``). A path that is still free is kept: re-checking it costs
   one polyline test, a plan some thousand OMPL callbacks. A periodic check replans an
-  approximate plan (one that stopped short of the goal region) regardless. After a failed
+  approximate plan (one that stopped short of the goal region) regardless, and so does the
+  robot's reaching its end (``approximate``: after 1 s, then 2, 4, 8 s for further
+  approximate plans in a row, as for failures). After a failed
   plan it retries (``retry``) after 1 s, then 2, 4, 8 s for further failures in a row,
   standing still;
 - obstacles are the map's landmarks as discs of cylinder radius + robot radius + ``k_sigma``
@@ -103,10 +105,13 @@ class NavigateConfig:
             raise ConfigError("task=navigate needs goals: the world has none; give "
                               "task.goals=[[x,y],...] or a world with 'goals' (e.g. forest)")
         try:
-            g = np.array(goals, dtype=float).reshape(-1, 2)
+            g = np.array(goals, dtype=float)
         except (TypeError, ValueError) as err:
             raise ConfigError(f"task.goals must be a list of [x, y] pairs [m], got "
                               f"{goals!r}") from err
+        if g.ndim != 2 or g.shape[1] != 2:  # [[1, 2, 3, 4]] is no pair of goals
+            raise ConfigError(f"task.goals must be a list of [x, y] pairs [m], got "
+                              f"{goals!r}")
         if g.shape[0] == 0 or not np.all(np.isfinite(g)):
             raise ConfigError(f"task.goals must be a non-empty list of finite [x, y] pairs "
                               f"[m], got {goals!r}")
@@ -170,6 +175,7 @@ class Navigator:
         self._last_check_t = -math.inf  # the last plan or periodic re-check [s]
         self._exact = False  # the current path reaches the goal region
         self._failures = 0  # failed plans in a row
+        self._approximate = 0  # approximate plans in a row (each stopped short of the goal)
         self._prev_pose = None
         self._failed_at = None
 
@@ -233,6 +239,11 @@ class Navigator:
         jumped, off = self._jumped(pose)
         if off > self.cfg.jump_m:
             return "jump"  # truly off the path
+        if not self._exact and self._at_end() and t - self._last_check_t >= min(
+                RETRY_S * 2.0 ** max(self._approximate - 1, 0), RETRY_MAX_S):
+            # at the end of a plan that stopped short of the goal: the robot would stand
+            # there until the period, or for ever with replan_period_s = 0
+            return "approximate"
         due = self.cfg.replan_period_s > 0 and t - self._last_check_t >= self.cfg.replan_period_s
         if not (jumped or due or self._map_changed):
             return None
@@ -243,6 +254,11 @@ class Navigator:
         if not self._ahead_free(pose):
             return "jump" if jumped else ("collision" if self._map_changed else "period")
         return None
+
+    def _at_end(self) -> bool:
+        """Whether less than ``claim_radius`` of the path is left ahead."""
+        ahead = self.follower.remaining()
+        return float(np.sum(np.hypot(*np.diff(ahead, axis=0).T))) < self.task.claim_radius
 
     def _jumped(self, pose) -> tuple[bool, float]:
         """Whether the estimate moved ``jump_m`` more than commanded in the last step, and
@@ -291,4 +307,5 @@ class Navigator:
         self._have_path, self._exact = usable, usable and res.exact
         self._failed_at = None if usable else t
         self._failures = 0 if usable else self._failures + 1
+        self._approximate = self._approximate + 1 if usable and not res.exact else 0
         self.follower.set_path(res.path if usable else np.zeros((0, 2)))

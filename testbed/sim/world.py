@@ -252,7 +252,9 @@ class World:
     def landmark_contacts(self) -> np.ndarray:
         """Ids of the landmarks the robot touches now (sorted, unique)."""
         points = pb.getContactPoints(bodyA=self.robot_id, physicsClientId=self.client)
-        others = [cp[2] for cp in points if cp[2] != self.ground_id]
+        # the manifold also holds points up to the contact breaking threshold (about 2 cm)
+        # apart: a near miss, not a touch (index 8 is the signed contact distance)
+        others = [cp[2] for cp in points if cp[2] != self.ground_id and cp[8] <= 0.0]
         if not others:
             return np.zeros(0, dtype=np.int64)
         ids = self.landmark_ids_of(np.asarray(others, dtype=np.int64))
