@@ -97,6 +97,8 @@ def test_navigate_config_errors():
                                    "task.goals=[[5,5],[8.0,5.0]]"))
     with pytest.raises(ConfigError, match="pairs"):  # not two goals (1, 2) and (3, 4)
         build_settings(compose_cfg("world=simple", "task=navigate", "task.goals=[[1,2,3,4]]"))
+    with pytest.raises(ConfigError, match="world.passage=2.0 m is narrower"):
+        build_settings(compose_cfg("world=forest", "task=navigate", "world.passage=2.0"))
     with pytest.raises(ConfigError, match="goal_threshold=0.6 m must be below"):
         build_settings(compose_cfg("world=forest", "task=navigate", "planner.goal_threshold=0.6"))
     s = build_settings(compose_cfg("world=simple", "task=navigate", "task.goals=[[5,5]]"))

@@ -426,6 +426,12 @@ def _check_goals(settings: Settings) -> None:
     rr = (planner.robot_radius if planner is not None and planner.robot_radius is not None
           else footprint_radius(settings.robot))
     clear = world.landmark_radius + rr
+    gen = world.generator or {}
+    if gen.get("kind") == "forest" and gen["passage"] < 2 * rr:
+        # the forest guarantees a way to every goal for a robot narrower than its passage
+        raise ConfigError(f"world.passage={gen['passage']} m is narrower than the planner's "
+                          f"robot ({2 * rr:.2f} m across): a way to the goals is not "
+                          "guaranteed; widen the passage or lower planner.robot_radius")
     d = np.linalg.norm(world.landmarks[None, :, :] - goals[:, None, :], axis=2)
     bad = [(g, int(np.argmin(d[g]))) for g in np.flatnonzero(d.min(axis=1) < clear)]
     if bad:

@@ -31,7 +31,8 @@ depends on thread timing; and its ``constructRoadmap`` alternates growing and ex
 clock slices. So the roadmap is grown in this thread by ``growRoadmap`` (uniform valid samples,
 each joined to its PRM* neighbours) under
 the iteration budget and the query is answered here: start and goal are joined to their
-``k = e (1 + 1/2) log n`` nearest visible milestones and Dijkstra (``scipy.sparse.csgraph``)
+those of their ``k = e (1 + 1/2) log n`` nearest milestones they see (PRM*'s rule; a milestone
+farther away is not tried) and Dijkstra (``scipy.sparse.csgraph``)
 finds the shortest route.
 
 Console output
@@ -278,7 +279,7 @@ class OmplPlanner:
             for j in data.getEdges(i):
                 rows.append(i)
                 cols.append(j)
-        # start = n, goal = n + 1, each joined to its k nearest visible milestones
+        # start = n, goal = n + 1, each joined to those of its k nearest milestones it sees
         pts = np.vstack([xy, start, goal])
         k = max(1, int(math.ceil(math.e * 1.5 * math.log(max(n, 2)))))
         for q in (n, n + 1):
