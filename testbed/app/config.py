@@ -43,7 +43,6 @@ from dataclasses import asdict, dataclass, field, fields, make_dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, MissingMandatoryValue, OmegaConf
 
@@ -67,7 +66,7 @@ from ..sim.odometry import NoiseConfig
 from ..sim.robot import RobotConfig
 from ..sim.sensor import SensorConfig
 from ..sim.simulate import SimConfig
-from ..sim.world_checks import check_world
+from ..sim.world_checks import check_goals, check_world
 from ..sim.worlds import WorldSpec, load_world
 from .kinematic import EngineOptions, refuse_without_physics
 from .noise import EstimatorNoise, FilterNoiseOptions, noise_overridden
@@ -403,44 +402,27 @@ def _build_settings(cfg, overrides: list) -> Settings:
                           "passes over the landmarks, so it would never see one; raise the "
                           "landmarks or lower the sensor")
     if settings.task is not None:
-        _check_goals(settings)
+        _navigation_goals(settings)
     return settings
 
 
-def _check_goals(settings: Settings) -> None:
-    """The goals exist, are [x, y] pairs and leave the planner's robot disc clear of every
-    landmark: a goal inside a tree's inflated disc makes the planner shrink (or drop) that
-    disc and plan the robot through the trunk."""
+def _navigation_goals(settings: Settings) -> None:
+    """The goals exist, are [x, y] pairs, lie clear of the landmarks for the planner's robot
+    (:func:`testbed.sim.world_checks.check_goals`), and a plan's goal region lies inside the
+    claim radius."""
     from ..nav.obstacles import robot_radius as footprint_radius
 
     goals = settings.task.goal_array(settings.world.goals)
-    world, planner = settings.world, settings.planner
+    planner = settings.planner
     if planner is not None and planner.goal_threshold >= settings.task.claim_radius:
         # an exact plan may end goal_threshold short: the robot would stop there unclaimed
         raise ConfigError(f"planner.goal_threshold={planner.goal_threshold} m must be below "
                           f"task.claim_radius={settings.task.claim_radius} m: a plan that ends "
                           "that far from its goal counts as exact, and the robot stops at its "
                           "end without claiming the goal")
-    if world.n_landmarks == 0:
-        return
     rr = (planner.robot_radius if planner is not None and planner.robot_radius is not None
           else footprint_radius(settings.robot))
-    clear = world.landmark_radius + rr
-    gen = world.generator or {}
-    if gen.get("kind") == "forest" and gen["passage"] < 2 * rr:
-        # the forest guarantees a way to every goal for a robot narrower than its passage
-        raise ConfigError(f"world.passage={gen['passage']} m is narrower than the planner's "
-                          f"robot ({2 * rr:.2f} m across): a way to the goals is not "
-                          "guaranteed; widen the passage or lower planner.robot_radius")
-    d = np.linalg.norm(world.landmarks[None, :, :] - goals[:, None, :], axis=2)
-    bad = [(g, int(np.argmin(d[g]))) for g in np.flatnonzero(d.min(axis=1) < clear)]
-    if bad:
-        raise ConfigError(
-            "task goal(s) inside or touching a landmark's disc: "
-            + "; ".join(f"goal {g} ({goals[g][0]:g}, {goals[g][1]:g}) {d[g, i]:.2f} m from "
-                        f"landmark {world.landmark_ids[i]}" for g, i in bad[:5])
-            + f" (needs >= {clear:.2f} m = landmark_radius + the planner's robot radius); "
-            "move the goal")
+    check_goals(settings.world, goals, rr)
 
 
 def _navigate_task(cfg, recorded: bool) -> NavigateConfig | None:

@@ -34,7 +34,7 @@ from hybridslam.errors import ConfigError
 from .robot import RobotConfig
 from .worlds import WorldSpec, _segment_distance
 
-__all__ = ["WorldError", "check_world", "route_polyline", "robot_radius"]
+__all__ = ["WorldError", "check_goals", "check_world", "route_polyline", "robot_radius"]
 
 _SHOW = 3  # problems named per message
 
@@ -77,6 +77,36 @@ def _list(items) -> str:
     items = list(items)
     more = f" and {len(items) - _SHOW} more" if len(items) > _SHOW else ""
     return ", ".join(items[:_SHOW]) + more
+
+
+def check_goals(world: WorldSpec, goals: np.ndarray, robot_r: float) -> None:
+    """Refuse navigation goals (G, 2) [m] whose disc of the planner's robot (``robot_r`` [m])
+    touches a landmark: the planner shrinks (or drops) a disc that holds the goal and would
+    plan the robot through the trunk. A forest must also guarantee a passage the robot fits
+    through (its ``passage`` >= ``2 robot_r``).
+
+    Raises
+    ------
+    WorldError
+        Naming the first few goals (by index) and their nearest landmarks.
+    """
+    gen = world.generator or {}
+    if gen.get("kind") == "forest" and gen["passage"] < 2 * robot_r:
+        raise WorldError(f"{_name(world)}: world.passage={gen['passage']} m is narrower than "
+                         f"the planner's robot ({2 * robot_r:.2f} m across): a way to the goals "
+                         "is not guaranteed; widen the passage or lower planner.robot_radius")
+    if world.n_landmarks == 0:
+        return
+    clear = world.landmark_radius + robot_r
+    d = np.linalg.norm(world.landmarks[None, :, :] - goals[:, None, :], axis=2)
+    bad = [(g, int(np.argmin(d[g]))) for g in np.flatnonzero(d.min(axis=1) < clear)]
+    if bad:
+        raise WorldError(
+            f"{_name(world)}: task goal(s) inside or touching a landmark's disc: "
+            + _list(f"goal {g} ({goals[g][0]:g}, {goals[g][1]:g}) {d[g, i]:.2f} m from "
+                    f"landmark {world.landmark_ids[i]}" for g, i in bad)
+            + f" (needs >= {clear:.2f} m = landmark_radius + the planner's robot radius); "
+            "move the goal")
 
 
 def check_world(world: WorldSpec, robot: RobotConfig | None = None, *,
