@@ -292,11 +292,38 @@ def test_forest_draws_are_replicates_of_one_condition_and_navigation_keys_hold_t
     assert condition_key(a) == condition_key(b)
     assert simulation_key(a) != simulation_key(b)
     # another kind of forest, planner or task is another condition and set-up
-    for other in (("world.n_trees=40",), ("planner=prmstar",), ("task.claim_radius=0.3",)):
+    for other in (("world.n_trees=40",), ("planner=prmstar",), ("task.claim_radius=0.3",),
+                  ("world.landmark_radius=0.5",), ("world.loops=2",)):
         c = _settings(*nav, "seed=1", "world.seed=1", *other)
         assert condition_key(c) != condition_key(a), other
         assert simulation_key(c) != simulation_key(a), other
+    # the connectivity grid is part of the kind (it decides which draws are accepted)
+    assert condition_key(_settings(*nav, "seed=1", "world.seed=1", "world.cell=0.2")) \
+        != condition_key(a)
     # a fixed world keeps its landmarks in the condition
     w1, w2 = _settings("world=webmap", "seed=1"), _settings("world=webmap", "seed=2")
     assert condition_key(w1) == condition_key(w2)
     assert condition_key(w1) != condition_key(_settings("world=simple", "seed=1"))
+
+
+@pytest.mark.parametrize("other", ["world.loops=2", "world.landmark_radius=0.6",
+                                   "world.landmark_height=3.0", "world.start_pose=[5.0,5.0,1.0]",
+                                   "+world.waypoints=[[0,0],[50,0],[50,50]]"])
+def test_a_random_worlds_condition_holds_the_keys_no_draw_decides(other):
+    # a sweep world.landmark_radius=0.3,0.6 of random worlds is two conditions, never one mean
+    base = ("world=random", "world.n_landmarks=40")
+    a, b = _settings(*base, "seed=1"), _settings(*base, "seed=1", other)
+    assert simulation_key(a) != simulation_key(b) and condition_key(a) != condition_key(b)
+    # while another draw of either is a replicate of it
+    assert condition_key(b) == condition_key(_settings(*base, "seed=2", other))
+    assert condition_key(a) == condition_key(_settings(*base, "seed=2"))
+
+
+@pytest.mark.sim
+def test_a_cache_hit_keeps_the_fault_report(tmp_path):
+    over = ["world=simple", "faults=clutter", "variant=dead_reckoning", "cache=true",
+            f"cache_dir={tmp_path / 'cache'}", "plots=false", "progress=false"]
+    miss = run(compose_cfg(*over), tmp_path / "miss", over)
+    hit = run(compose_cfg(*over), tmp_path / "hit", over)
+    assert miss["cache"] == "miss" and hit["cache"] == "hit"
+    assert miss["faults"]["clutter_added"] > 0 and hit["faults"] == miss["faults"]

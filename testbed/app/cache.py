@@ -50,11 +50,11 @@ except ImportError:  # pragma: no cover - not POSIX
     fcntl = None
 
 __all__ = ["CacheInfo", "EpisodeCache", "cache_root", "cached_simulation", "condition_key",
-           "simulation_config", "simulation_key"]
+           "simulation_config", "simulation_key", "world_condition"]
 
 #: keys of the simulator's outcome that a cached episode carries, so that a hit reports them
 OUTCOME_KEYS = ("waypoints_reached", "waypoints_visited", "waypoints_total",
-                "landmark_contacts", "landmarks_touched")
+                "landmark_contacts", "landmarks_touched", "faults")
 WALL_KEYS = ("physics_wall_s", "sensing_wall_s", "control_wall_s")
 
 
@@ -89,8 +89,7 @@ def simulation_config(s, with_seed: bool = True) -> dict:
     its seed: each draw of a ``forest`` is a replicate of the condition "a forest of this kind".
     """
     if not with_seed and getattr(s.world, "generator", None):
-        world = {k: v for k, v in s.world.generator.items() if k not in _DRAW_KEYS}
-        world["name"] = s.world.name
+        world = world_condition(s.world)
     else:
         world = {f.name: getattr(s.world, f.name) for f in fields(s.world)
                  if f.name not in ("source", "generator")}
@@ -104,6 +103,20 @@ def simulation_config(s, with_seed: bool = True) -> dict:
         out["faults"] = s.faults
     if with_seed:
         out["seed"] = s.seed
+    return out
+
+
+def world_condition(world) -> dict:
+    """A generated world's condition: its generator's parameters without the draw
+    (:data:`_DRAW_KEYS`) and every field of the world that no draw decides (name, loops,
+    landmark radius and height, start pose, and waypoints given rather than drawn), so that two
+    worlds of one kind pool and worlds of two kinds never do."""
+    gen = world.generator
+    out = {k: v for k, v in gen.items() if k not in _DRAW_KEYS}
+    drawn = {"landmarks", "landmark_ids", "goals", "source", "generator"}
+    if not gen.get("waypoints_given"):
+        drawn.add("waypoints")
+    out.update({f.name: getattr(world, f.name) for f in fields(world) if f.name not in drawn})
     return out
 
 

@@ -116,10 +116,9 @@ def kinematic_config(s, with_seed: bool = True) -> dict:
     if not with_seed and getattr(w, "generator", None):
         # a random world's condition is its generator without its draw (as for a simulation,
         # testbed.app.cache.simulation_config): each layout is a replicate, and they pool
-        from .cache import _DRAW_KEYS
+        from .cache import world_condition
 
-        out["world"] = {k: v for k, v in w.generator.items() if k not in _DRAW_KEYS}
-        out["world"].update(name=w.name, loops=w.loops)
+        out["world"] = world_condition(w)
     if with_seed:
         out["seed"] = s.seed
     return out

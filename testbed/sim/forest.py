@@ -120,7 +120,7 @@ def forest_layout(data: dict, where: str) -> dict:
         if free_space_connected(trees, radius, keep_clear, area, passage, cell):
             gen = {"kind": "forest", "seed": seed, "area": area, "n_trees": n_trees,
                    "n_goals": n_goals, "min_separation": sep, "clearance": clearance,
-                   "passage": passage, "edge": edge, "attempt": attempt}
+                   "passage": passage, "edge": edge, "cell": cell, "attempt": attempt}
             return {"landmarks": trees, "goals": goals, "start_pose": start, "generator": gen}
     raise ConfigError(
         f"{where}: no forest of {n_trees} trees in {w:g} m x {h:g} m with a passage of "

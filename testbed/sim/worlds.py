@@ -237,6 +237,8 @@ def _from_dict(data: dict, where: str, src: str) -> WorldSpec:
 
     if data.get("waypoints") is not None:
         waypoints = _points(data["waypoints"], "waypoints", where, allow_empty=False)
+        if generated:  # the condition of the world's draws includes them (testbed.app.cache)
+            generator["waypoints_given"] = True
     elif generated:
         wp_rng = np.random.default_rng(np.random.SeedSequence(generator["seed"]).spawn(2)[0])
         waypoints = loop_waypoints(generator["n_waypoints"], generator["area"], wp_rng)
