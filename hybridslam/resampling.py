@@ -136,10 +136,15 @@ def effective_sample_size(log_weights) -> float:
     """Kish's effective sample size ``1 / sum_i w_i^2`` of the normalised weights.
 
     Computed as ``exp(2 logsumexp(lw) - logsumexp(2 lw))``, which never forms a weight that could
-    underflow. Uniform weights give M, a single particle holding all mass gives 1.
+    underflow. Uniform weights give M exactly (the two sums' round-off would put it an ulp off,
+    below M for M = 37 or 1000, and equal weights would then resample at a threshold of 1.0,
+    whose rule ``ESS < M`` they never meet); any other weights at most M; a single particle
+    holding all mass gives 1.
     """
     lw = _check_log_weights(log_weights)
-    return float(np.exp(2.0 * log_sum_exp(lw, 1.0) - log_sum_exp(lw, 2.0)))
+    if lw[0] == lw.max() == lw.min():
+        return float(lw.size)
+    return min(float(np.exp(2.0 * log_sum_exp(lw, 1.0) - log_sum_exp(lw, 2.0))), float(lw.size))
 
 
 def should_resample(log_weights, policy: str, threshold: float) -> bool:

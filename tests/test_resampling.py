@@ -180,6 +180,20 @@ def test_normalize_log_weights():
     np.testing.assert_allclose(np.diff(out[[0, 1]]), 1.0)
 
 
+@pytest.mark.parametrize("m", [10, 37, 100, 1000])
+def test_equal_weights_never_resample_even_at_threshold_one(m):
+    # the two log-sum-exps round to an ESS an ulp above M (37, 1000) or below it; equal
+    # weights must meet neither ESS > M nor the rule ESS < 1.0 M
+    from hybridslam.resampling import ResamplingPolicy
+
+    lw = np.zeros(m)
+    assert effective_sample_size(lw) <= m
+    policy = ResamplingPolicy("systematic", "ess", 1.0)
+    rng = np.random.default_rng(0)
+    assert policy(lw, rng) is None
+    assert policy(lw, rng, neff=effective_sample_size(lw)) is None
+
+
 def test_should_resample_policies():
     skewed = np.log([0.97, 0.01, 0.01, 0.01])  # ESS ~ 1.06
     uniform = np.zeros(4)
