@@ -18,7 +18,10 @@ The rules, with thresholds from chi-square with 2 degrees of freedom:
   exceeds ``chi2.ppf(new_landmark_probability, 2)`` starts a landmark in a free slot;
 * **ignored**: an unassigned observation between the two thresholds (or losing a conflict)
   neither updates nor starts a landmark;
-* **weights**: an assigned observation contributes ``ll``; a new or ignored one contributes
+* **weights**: an assigned observation contributes ``ll`` under FastSLAM 1.0; under FastSLAM
+  2.0 (a particle carrying ``P_m``) ``ll`` only decides the association, and the weight comes
+  from the update at the sampled pose with the proposal's correction ``log p(x) - log q(x)``
+  (:mod:`hybridslam.fastslam.refined`). A new or ignored one contributes
   ``log p_new = -d2_new / 2 - log(2 pi) - log det(R) / 2``, the density of an observation
   right at the new-landmark threshold (the ``p0`` of Montemerlo et al.), so a particle that
   cannot explain an observation pays for it;

@@ -141,8 +141,10 @@ def map_estimate(means, covs, known, weights, mode="weighted"):
     ----------
     means, covs, known : (M, N, 2), (M, N, 2, 2), (M, N)
     weights : (M,) normalised
-    mode : ``weighted`` (moment-matched over the particles that know the slot, weighted) or
-        ``best`` (the highest-weight particle's map)
+    mode : ``weighted`` (moment-matched over the particles that know the slot, weighted; a
+        slot enters only where the particles that know it hold more than half the weight, so
+        that a landmark most of the posterior has not started is not reported) or ``best``
+        (the highest-weight particle's map)
 
     Returns
     -------
