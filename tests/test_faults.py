@@ -154,3 +154,16 @@ def test_the_gate_rejects_most_clutter():
     print(f"clutter rejected by the gate: {rejected:.3f} of {clutter.sum()}; "
           f"real observations associated: {real_kept:.3f}")
     assert rejected > 0.9 and real_kept > 0.9
+
+
+def test_a_kidnapped_robot_keeps_driving_along_its_new_heading():
+    # the velocity turns with the robot: the encoders see no braking, the truth no skid
+    turn = FaultConfig(kidnap_at_s=2.0, kidnap_dtheta=1.0)
+    ep = _sim(turn, seconds=3.0).episode
+    k = int(2.0 * 40) - 1
+    v_before, v_after = ep.odometry[k - 5:k, 0].mean(), ep.odometry[k + 1:k + 8, 0].mean()
+    assert v_after == pytest.approx(v_before, rel=0.05)
+    step = ep.truth_pose[k + 8, :2] - ep.truth_pose[k + 2, :2]
+    heading = ep.truth_pose[k + 5, 2]
+    skid = np.arctan2(step[1], step[0]) - heading
+    assert abs((skid + np.pi) % (2 * np.pi) - np.pi) < np.radians(3.0)

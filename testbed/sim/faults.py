@@ -50,7 +50,8 @@ class FaultConfig:
 
     Attributes
     ----------
-    dropout_rate_hz, dropout_s : sensor dropouts start at this rate [1/s] and last [s]
+    dropout_rate_hz, dropout_s : sensor dropouts start at this rate [1/s] while none runs (so
+        one every ``1 / rate + dropout_s`` s on average) and last [s]
     clutter_per_scan : mean number of false detections per scan (Poisson)
     outlier_share : share of observations with a large error, in [0, 1]
     outlier_range_std, outlier_bearing_std : their error [m], [rad]
@@ -167,8 +168,14 @@ class FaultInjector:
         # the axle by (dx, dy) and turn about it, then put the centre of mass where that puts it
         rot = np.array(pb.getMatrixFromQuaternion(new_orn, physicsClientId=cid)).reshape(3, 3)
         new_pos = axle + np.array([c.kidnap_dx, c.kidnap_dy, 0.0]) + rot @ world.base_com
+        lin, ang = pb.getBaseVelocity(world.robot_id, physicsClientId=cid)
         pb.resetBasePositionAndOrientation(world.robot_id, new_pos.tolist(), new_orn,
                                            physicsClientId=cid)
+        # turn the velocity with the robot: left in the old heading's direction, it would skid
+        # the robot sideways and brake it, which the encoders would see
+        spin = np.array(pb.getMatrixFromQuaternion(turn, physicsClientId=cid)).reshape(3, 3)
+        pb.resetBaseVelocity(world.robot_id, (spin @ np.asarray(lin)).tolist(),
+                             (spin @ np.asarray(ang)).tolist(), physicsClientId=cid)
         self.counts["kidnapped_at_step"] = int(k)
 
     # 2. odometry --------------------------------------------------------------------------
