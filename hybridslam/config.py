@@ -114,6 +114,7 @@ class FilterConfig:
                 setattr(self, name, as_cov2(name, getattr(self, name)))
         self.initial_pose_std = check_initial_pose_std("", self.initial_pose_std)
         self.stages = self._built_stages(self.stages, "stages")
+        _last_after_resampling(self.stages)
 
     @staticmethod
     def _built_stages(stages, where):
@@ -139,3 +140,15 @@ class FilterConfig:
 
 
 FIELDS = frozenset(f.name for f in dataclasses.fields(FilterConfig))
+
+
+def _last_after_resampling(stages) -> None:
+    """A stage that must be the last one placed after resampling (``must_be_last``: the
+    resample-move, which records the epoch's final poses) has no stage after it there."""
+    after = [st for st in stages if getattr(st, "placement", None) == "after_resampling"]
+    for i, st in enumerate(after[:-1]):
+        if getattr(st, "must_be_last", False):
+            raise ConfigError(f"stage {getattr(st, 'label', i)!r} must be the last one placed "
+                              "after resampling (it records the epoch's final poses, which a "
+                              "later stage would move unseen); after it: "
+                              + ", ".join(str(getattr(x, "label", x)) for x in after[i + 1:]))

@@ -286,18 +286,21 @@ def test_rerun_matches_the_filters_own_updates():
     np.testing.assert_allclose(ll, ll1 + ll2)
 
 
-def test_donors_never_share_a_pose_of_the_particles_block():
-    """A GA/PSO centre must not depend on the particle's own block: no donor may hold any of
-    its lag poses. Particles 0 and 1 are copies of one parent whose moves were rejected and
-    then each drew its own last pose (they share the first lag pose only); 2 and 3 are whole
-    copies; 4 and 5 are their own."""
+def test_donors_never_descend_from_a_sampler_of_the_particles_block():
+    """A GA/PSO centre must not depend on the particle's own block: no donor may descend from
+    the particle that sampled any of its lag poses, even where moves have set the copies'
+    poses apart. Two lag epochs of 6 particles: 0 and 1 descend from one particle at the first
+    lag epoch and drew their own second pose; 2 and 3 from one particle at both; 4 and 5 are
+    their own."""
     from hybridslam.soft.block_centres import donor_blocks
-    from hybridslam.soft.resample_move import pose_labels
+    from hybridslam.soft.lag import LagHistory
 
-    block = np.zeros((6, 2, 3))
-    block[:, 0, 0] = [1.0, 1.0, 2.0, 2.0, 3.0, 4.0]
-    block[:, 1, 0] = [5.0, 6.0, 7.0, 7.0, 8.0, 9.0]
-    lineage = pose_labels(block)
+    hist = LagHistory(2)
+    hist.poses.append(np.zeros((6, 3)))
+    hist.parents.extend([np.array([0, 0, 1, 1, 2, 3]), np.array([0, 1, 2, 2, 4, 5])])
+    hist.poses.extend([np.zeros((6, 3))] * 2)
+    lineage = hist.samplers()
+    np.testing.assert_array_equal(lineage, [[0, 0, 1, 1, 2, 3], [0, 1, 2, 2, 4, 5]])
     d_frozen = np.broadcast_to(np.arange(6.0)[:, None, None], (6, 2, 3)).copy()
     pid = np.arange(6)
     fallback = np.full((400, 6, 2, 3), -1.0)
@@ -308,6 +311,30 @@ def test_donors_never_share_a_pose_of_the_particles_block():
         used = set(donors[:, i].tolist()) - {-1.0}
         assert used and not used & bad, (i, sorted(used))
         assert used == set(range(6)) - bad  # every other particle is a donor
+
+
+def test_relatives_a_walk_set_apart_are_no_donors_and_the_move_stays_exact():
+    """Copies of one exact block that each took a walk step share no pose, yet their blocks
+    are correlated: a GA centre from such a relative broke the independence ratio (second
+    moments 5-8 standard errors off, found in review). Labelled by their common sampler they
+    give no donor, and one GA move of each population keeps the block posterior."""
+    rng = np.random.default_rng(11)
+    n_pop, copies = 3000, 4
+    d_ref, s = _exact_samples(n_pop, rng), _exact_samples(n_pop, rng)
+    big, pid = _tiny(n_pop * copies), np.arange(n_pop * copies)
+    d0 = np.repeat(s, copies, axis=0)
+    walk = ResampleMoveOptions(proposals=("walk",), walk_scale=0.5)
+    d1, lp1, _, _ = move_step("walk", big, d0, big.log_pi(d0, pid), np.zeros(pid.size), pid,
+                              np.random.default_rng(5), walk, d0.copy(), pid)
+    opts = ResampleMoveOptions(proposals=("ga",), proposal_scale=1.0)
+    small, fp, g = _tiny(copies), np.arange(copies), np.random.default_rng(3)
+    same_sampler = np.zeros((2, copies), dtype=np.int64)
+    out = np.empty((n_pop, 2, 3))
+    for r in range(n_pop):
+        d, lp = d1[r * copies:(r + 1) * copies], lp1[r * copies:(r + 1) * copies]
+        out[r] = move_step("ga", small, d.copy(), lp, np.zeros(copies), fp, g, opts,
+                           d.copy(), same_sampler)[0][0]
+    assert _z_scores(big, d_ref, out).max() < 4.5
 
 
 def test_a_one_step_epoch_keeps_its_motion_noise():
@@ -337,3 +364,34 @@ def test_a_one_step_epoch_keeps_its_motion_noise():
     lp = t.log_pi(d, pid)
     _, lp2, _, _ = move_step("walk", t, d, lp, np.zeros(3), pid, rng, opts, d.copy(), pid)
     assert np.all(np.isfinite(lp2))
+
+
+def test_a_stage_after_the_resample_move_is_refused():
+    # the stage records the epoch's final poses: a later stage's moves would go unseen
+    spec = variant_spec("fastslam1_rm")
+    spec["stages"] = spec["stages"] + [{"kind": "pso", "placement": "after_resampling",
+                                        "topology": "particle", "correction": "metropolis"}]
+    with pytest.raises(ConfigError, match="must be the last one placed after resampling"):
+        FilterConfig.from_mapping(spec)
+
+
+def test_a_second_run_on_the_same_generator_starts_a_new_history():
+    """One generator for two runs one after the other: the second run's history starts
+    empty (it held the first run's epochs and moved the new particles against them)."""
+    from hybridslam.fastslam.filter import FastSLAM
+
+    spec = variant_spec("fastslam1_rm")
+    spec["particles"] = 10
+    spec["stages"][0]["trigger"] = ["always"]
+    cfg = FilterConfig.from_mapping(spec)
+    rng = np.random.default_rng(0)
+    lm = np.array([[3.0, 1.0], [4.0, -1.0]])
+    for start, epochs in (([0.0, 0.0, 0.0], 4), ([5.0, 5.0, 1.0], 1)):
+        f = FastSLAM(cfg, np.array(start), np.diag([0.3**2, 0.1**2]),
+                     np.diag([0.1**2, 0.02**2]), rng)
+        for _ in range(epochs):
+            f.predict(np.array([[1.0, 0.1]] * 3), np.full(3, 0.1))
+            f.update(predict_observation(f.particles.poses[0], lm).reshape(-1, 2),
+                     np.array([0, 1]))
+    stage = cfg.stages[0]
+    assert not stage.last["fired"] and len(stage._state.history.poses) == 1

@@ -77,6 +77,9 @@ class FastSLAM:
         self.observation_cov = np.asarray(observation_cov, dtype=float)
         self.stages = {place: [s for s in config.stages if s.placement == place]
                        for place in PLACEMENTS}
+        for stage in config.stages:  # a new run: no stage carries the last one's state
+            if hasattr(stage, "start_run"):
+                stage.start_run()
         track_prior = track_prior or any(s.needs_prior for s in config.stages)
         self.proposal = make_proposal(config.proposal, self.odometry_cov, track_prior)
         self.resampling = ResamplingPolicy(config.resampler, config.resample_policy,

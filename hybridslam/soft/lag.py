@@ -230,6 +230,16 @@ class LagHistory:
             anc = par[anc]
         return anc
 
+    def samplers(self) -> np.ndarray:
+        """(L, M) per lag epoch, the index before that epoch's resampling of the particle
+        each particle descends from: the one that sampled its pose there. Equal labels mark
+        relatives, whose blocks a move may have set apart but not made independent."""
+        anc, out = np.arange(self.poses[-1].shape[0]), []
+        for par in reversed(self.parents):
+            anc = par[anc]
+            out.append(anc)
+        return np.stack(out[::-1]) if out else np.zeros((0, anc.size), dtype=np.int64)
+
     def target(self, observation_cov) -> BlockTarget:
         T = np.array([m[0] for m in self.motion])
         C = np.array([m[1] for m in self.motion])

@@ -155,14 +155,6 @@ def move_step(kind, target, d, lp, log_w, pid, rng, opts, d_frozen, lineage, sna
     return d, lp, log_w, take
 
 
-def pose_labels(block):
-    """(L, M) labels of the particles' block poses (M, L, 3), per lag epoch: equal where two
-    particles hold the same pose (copies of one parent that no move has separated since)."""
-    return np.stack([np.unique(np.ascontiguousarray(block[:, k]), axis=0,
-                               return_inverse=True)[1].reshape(-1)
-                     for k in range(block.shape[1])])
-
-
 class _RunState:
     def __init__(self, rng, lag):
         self.rng = rng
@@ -176,6 +168,7 @@ class ResampleMoveStage(Stage):
 
     Options = ResampleMoveOptions
     needs_prior = True
+    must_be_last = True  # it records the epoch's final poses (FastSLAM refuses a stage after)
 
     def __init__(self, options):
         self.options = options
@@ -186,8 +179,12 @@ class ResampleMoveStage(Stage):
         """Collectors this stage adds to every run (its acceptance and lag statistics)."""
         return [ResampleMoveStats(self)]
 
+    def start_run(self) -> None:
+        """A new filter run: its history starts empty (even on the last run's generator)."""
+        self._state = None
+
     def _run_state(self, ctx):
-        # one filter run = one generator: a new generator starts a new history
+        # a new run (start_run), or a new generator without one, starts a new history
         if self._state is None or self._state.rng is not ctx.rng:
             self._state = _RunState(ctx.rng, self.options.lag)
         return self._state
@@ -229,7 +226,9 @@ class ResampleMoveStage(Stage):
         block = hist.block()
         d = target.innovations(block, pid)
         lp, snaps = target.log_pi(d, pid, keep=True)
-        d_frozen, lineage = d.copy(), pose_labels(block)
+        # donors are the blocks of particles of no common sampler at any lag epoch: relatives
+        # that a walk set apart still hold the particle's own block plus a small step
+        d_frozen, lineage = d.copy(), hist.samplers()
         log_w = p.log_weights.copy()
         for _ in range(o.sweeps):
             for kind in o.proposals:

@@ -43,6 +43,10 @@ class Stage:
         """Collectors (:mod:`hybridslam.collect`) this stage adds to every run; none here."""
         return []
 
+    def start_run(self) -> None:
+        """A filter run begins (:class:`~hybridslam.fastslam.filter.FastSLAM` calls it): a
+        stage that keeps state across epochs drops the last run's. None here."""
+
     def centres(self, ctx):
         """``(centres (M, 3), mask (M,) bool)`` of the particles to move, or None."""
         raise NotImplementedError
