@@ -17,7 +17,9 @@
   the same planner, same budget, on the *true* map (every cylinder, no uncertainty) leg by leg
   from the start through the goals; ``path_length_ratio`` = driven / reference over the legs
   completed (null when a completed leg's reference plan is not exact: its length would not be
-  a shortest path's).
+  a shortest path's). The driven legs end at the claims, within ``claim_radius`` of the goals,
+  the reference legs at the goals: a perfect run scores up to ``claim_radius`` per leg short
+  of 1 (0.99 for FastSLAM 1.0 in the study), so compare ratios between estimators.
 - ``replans``, ``replans_by_reason``, ``planning_wall_s``, ``planning_wall_per_plan_s``.
 """
 
