@@ -286,6 +286,34 @@ def test_smoothing_is_at_least_as_good_as_the_filters(episode, monkeypatch):
     np.testing.assert_allclose(failed.pose_mean, sm_result.pose_mean)
 
 
+@pytest.mark.skipif(not HAS_GTSAM, reason="the optional extra gtsam is not installed "
+                    "(pip install hybridslam[smoothing]); its absence is tested above")
+def test_a_huber_kernel_keeps_the_optimum_from_a_few_misread_bearings(episode):
+    # MRCLAM robot 3 has four bearings misread by about 2.3 rad: the Gaussian optimum bends to
+    # fit them (0.48 m there against 0.19 m with the kernel); here 4 of the episode's
+    import dataclasses
+
+    clean = run_variant(episode, {"kind": "smoothing", "covariances": "none"})
+    bearing = episode.obs_bearing.copy()
+    bad = np.linspace(0, bearing.size - 1, 6).astype(int)[1:-1]
+    bearing[bad] = wrap_angle(bearing[bad] + 2.3)
+    dirty = dataclasses.replace(episode, obs_bearing=bearing)
+
+    def off(spec):
+        r = run_variant(dirty, {"kind": "smoothing", "covariances": "none", **spec})
+        return float(np.sqrt(np.mean(np.sum((r.pose_mean[:, :2] - clean.pose_mean[:, :2]) ** 2,
+                                            axis=1))))
+
+    gaussian, huber = off({}), off({"robust": "huber"})
+    assert huber < 0.5 * gaussian, (huber, gaussian)
+    # without outliers the kernel changes nothing that matters
+    robust_clean = run_variant(episode, {"kind": "smoothing", "covariances": "none",
+                                         "robust": "huber"})
+    np.testing.assert_allclose(robust_clean.pose_mean[:, :2], clean.pose_mean[:, :2], atol=0.02)
+    with pytest.raises(ConfigError, match="robust"):
+        run_variant(episode, {"kind": "smoothing", "robust": "cauchy"})
+
+
 def test_observation_model_columns_are_the_jacobians():
     x = np.array([0.0, 0.0, 0.2, 3.0, 4.0])
     z_pred, cols, H = observation_model(x, 0)

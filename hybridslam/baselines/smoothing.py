@@ -41,7 +41,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 
 from ..angles import wrap_angle
-from ..checks import check_choice, check_int
+from ..checks import check_choice, check_int, check_number
 from ..errors import ConfigError
 from ..models.observation import inverse_observation
 from ..readings import episode_cov_scale
@@ -110,18 +110,28 @@ class SmoothingOptions:
         from its estimate) or ``batch`` (Levenberg-Marquardt from dead reckoning)
     max_iterations : of Levenberg-Marquardt
     covariances : ``marginals`` (gtsam Marginals) or ``none`` (NaN, NEES undefined)
+    robust : ``none`` (Gaussian observation factors: the MAP of the filters' own model) or
+        ``huber`` (a Huber kernel on every bearing-range factor, ``huber_k`` standard
+        deviations: a misread bearing then costs linearly, not quadratically; a robust
+        optimum, no longer the filters' model)
+    huber_k : the Huber threshold in whitened units (standard deviations)
     """
 
     solver: str = "incremental"
     max_iterations: int = 100
     covariances: str = "marginals"
+    robust: str = "none"
+    huber_k: float = 3.0
 
     def __post_init__(self):
         where = "variant"
         check_choice(where, "solver", self.solver, ("incremental", "batch"))
         check_choice(where, "covariances", self.covariances, ("marginals", "none"))
+        check_choice(where, "robust", self.robust, ("none", "huber"))
         object.__setattr__(self, "max_iterations",
                            check_int(where, "max_iterations", self.max_iterations, lo=1))
+        object.__setattr__(self, "huber_k", check_number(where, "huber_k", self.huber_k,
+                                                         lo=0.0, lo_open=True))
 
 
 SMOOTHING_KEYS = frozenset(f.name for f in fields(SmoothingOptions))
@@ -184,6 +194,9 @@ def run_smoothing(episode, spec, seed: int = 0):
                                    _prior_noise(gtsam, x0, initial_pose_cov(spec, where)))
     # gtsam orders bearing before range
     br_noise = gtsam.noiseModel.Gaussian.Covariance(np.asarray(obs_cov)[::-1, ::-1].copy())
+    if options.robust == "huber":
+        br_noise = gtsam.noiseModel.Robust.Create(
+            gtsam.noiseModel.mEstimator.Huber.Create(options.huber_k), br_noise)
     slot_of_id: dict[int, int] = {}
     z = np.stack([episode.obs_range, episode.obs_bearing], axis=1)
     # per keyframe i >= 1: its factors, its odometry from keyframe i-1, landmarks it starts
