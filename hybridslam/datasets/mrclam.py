@@ -198,7 +198,7 @@ def _barcodes(codes: np.ndarray, path: str) -> dict[int, int]:
             raise DatasetError(f"MRCLAM file '{path}', line {lines[row]}: subject and barcode "
                                f"must be integers, got {subject:g} {code:g}")
     for col, what in ((0, "subject"), (1, "barcode")):
-        values, first, counts = np.unique(codes[:, col], return_index=True, return_counts=True)
+        values, counts = np.unique(codes[:, col], return_counts=True)
         if np.any(counts > 1):
             v = values[counts > 1][0]
             rows = np.flatnonzero(codes[:, col] == v)
