@@ -23,39 +23,22 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
-from test_resample_move import _exact_samples, _tiny, _z_scores  # noqa: E402
-
-from hybridslam.soft.resample_move import ResampleMoveOptions, move_step  # noqa: E402
+from test_resample_move import _z_scores, relatives_after_a_ga_move  # noqa: E402
 
 
-def pose_labels(block):
+def pose_labels(target, d):
     """(L, M) per lag epoch, equal labels for equal poses: the donor rule until 2026-12-22."""
+    block = target.poses(d, np.arange(d.shape[0]))
     return np.stack([np.unique(np.ascontiguousarray(block[:, k]), axis=0,
                                return_inverse=True)[1].reshape(-1)
                      for k in range(block.shape[1])])
 
 
 def main(populations: int = 12_000, copies: int = 4) -> None:
-    rng = np.random.default_rng(11)
-    d_ref, s = _exact_samples(populations, rng), _exact_samples(populations, rng)
-    big, pid = _tiny(populations * copies), np.arange(populations * copies)
-    d0 = np.repeat(s, copies, axis=0)
-    walk = ResampleMoveOptions(proposals=("walk",), walk_scale=0.5)
-    d1, lp1, _, _ = move_step("walk", big, d0, big.log_pi(d0, pid), np.zeros(pid.size), pid,
-                              np.random.default_rng(5), walk, d0.copy(), pid)
-    print(f"after the walk, one copy per population: z max "
-          f"{_z_scores(big, d_ref, d1[::copies]).max():.2f}")
-    ga = ResampleMoveOptions(proposals=("ga",), proposal_scale=1.0)
-    small, fp = _tiny(copies), np.arange(copies)
-    for name, rule in (("pose equality (until 2026-12-22)", lambda d: pose_labels(
-                            small.poses(d, fp))),
-                       ("common sampler (today)", lambda d: np.zeros((2, copies), int))):
-        g = np.random.default_rng(3)
-        out = np.empty((populations, 2, 3))
-        for r in range(populations):
-            d, lp = d1[r * copies:(r + 1) * copies], lp1[r * copies:(r + 1) * copies]
-            out[r] = move_step("ga", small, d.copy(), lp, np.zeros(copies), fp, g, ga,
-                               d.copy(), rule(d))[0][0]
+    for name, rule in (("pose equality (until 2026-12-22)", pose_labels),
+                       ("common sampler (today)",
+                        lambda target, d: np.zeros((2, copies), dtype=np.int64))):
+        big, d_ref, out = relatives_after_a_ga_move(populations, copies, rule)
         z = _z_scores(big, d_ref, out)
         print(f"{name}: first moments {np.round(z[:6], 1)}, second {np.round(z[6:], 1)}")
 

@@ -313,27 +313,38 @@ def test_donors_never_descend_from_a_sampler_of_the_particles_block():
         assert used == set(range(6)) - bad  # every other particle is a donor
 
 
-def test_relatives_a_walk_set_apart_are_no_donors_and_the_move_stays_exact():
-    """Copies of one exact block that each took a walk step share no pose, yet their blocks
-    are correlated: a GA centre from such a relative broke the independence ratio (second
-    moments 5-8 standard errors off, found in review). Labelled by their common sampler they
-    give no donor, and one GA move of each population keeps the block posterior."""
+def relatives_after_a_ga_move(n_pop, copies, labels):
+    """``(target, exact reference blocks, moved blocks)``: ``n_pop`` populations of ``copies``
+    copies of one exact block sample, each copy one walk step (still exact, no pose shared),
+    then one GA-centred Metropolis move of each population's first copy with donors drawn
+    inside it under the donor labels ``labels(d)`` (L, copies) (also used by
+    ``benchmarks/rm_relatives_check.py``)."""
     rng = np.random.default_rng(11)
-    n_pop, copies = 3000, 4
     d_ref, s = _exact_samples(n_pop, rng), _exact_samples(n_pop, rng)
     big, pid = _tiny(n_pop * copies), np.arange(n_pop * copies)
     d0 = np.repeat(s, copies, axis=0)
     walk = ResampleMoveOptions(proposals=("walk",), walk_scale=0.5)
     d1, lp1, _, _ = move_step("walk", big, d0, big.log_pi(d0, pid), np.zeros(pid.size), pid,
                               np.random.default_rng(5), walk, d0.copy(), pid)
-    opts = ResampleMoveOptions(proposals=("ga",), proposal_scale=1.0)
+    ga = ResampleMoveOptions(proposals=("ga",), proposal_scale=1.0)
     small, fp, g = _tiny(copies), np.arange(copies), np.random.default_rng(3)
-    same_sampler = np.zeros((2, copies), dtype=np.int64)
     out = np.empty((n_pop, 2, 3))
     for r in range(n_pop):
         d, lp = d1[r * copies:(r + 1) * copies], lp1[r * copies:(r + 1) * copies]
-        out[r] = move_step("ga", small, d.copy(), lp, np.zeros(copies), fp, g, opts,
-                           d.copy(), same_sampler)[0][0]
+        out[r] = move_step("ga", small, d.copy(), lp, np.zeros(copies), fp, g, ga, d.copy(),
+                           labels(small, d))[0][0]
+    return big, d_ref, out
+
+
+def test_relatives_a_walk_set_apart_are_no_donors_and_the_move_stays_exact():
+    """Copies of one exact block that each took a walk step share no pose, yet their blocks
+    are correlated: a GA centre from such a relative broke the independence ratio (second
+    moments 5-8 standard errors off: benchmarks/rm_relatives_check.py). Labelled by their
+    common sampler they give no donor, and one GA move of each population keeps the block
+    posterior."""
+    copies = 4
+    big, d_ref, out = relatives_after_a_ga_move(
+        3000, copies, lambda target, d: np.zeros((2, copies), dtype=np.int64))
     assert _z_scores(big, d_ref, out).max() < 4.5
 
 
