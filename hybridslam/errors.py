@@ -23,3 +23,7 @@ class DatasetError(HybridSlamError, ValueError):
 class InputError(HybridSlamError, ValueError):
     """An array passed to a filter's method (odometry, observations) is not finite or has the
     wrong shape; the message names the argument and the first bad row."""
+
+
+class DatasetWarning(UserWarning):
+    """A recorded dataset loaded, but with something a user should look at (names the file)."""

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import shutil
+import warnings
 
 import numpy as np
 import pytest
@@ -17,7 +18,7 @@ from hybridslam.datasets.mrclam import (
     read_raw,
 )
 from hybridslam.episode import load_episode, save_episode
-from hybridslam.errors import ConfigError, DatasetError
+from hybridslam.errors import ConfigError, DatasetError, DatasetWarning
 from hybridslam.models.motion import propagate_block
 
 HEADER = "# UTIAS Multi-Robot Cooperative Localization and Mapping Dataset\n# synthetic\n# f\n# c\n"
@@ -191,6 +192,18 @@ def test_a_wrong_barcode_table_is_an_error_naming_it(tiny, rows, match):
     assert err.match(match)
 
 
+def test_many_unknown_barcodes_warn_and_few_do_not(tiny):
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DatasetWarning)  # the fixture's one unknown: no warning
+        _, report = load_mrclam(tiny, 1)
+    assert report.n_dropped_unknown == 1
+    rows = [(T0 + 10.05 + 0.01 * k, 99 + k, 1.0, 0.0) for k in range(5)]  # another table's
+    _write(tiny / "Robot1_Measurement.dat", rows + [(T0 + 10.3, 63, 6.0, 0.5)])
+    with pytest.warns(DatasetWarning, match=r"robot 1 .*5 of the window's 6 .*Barcodes\.dat"):
+        _, report = load_mrclam(tiny, 1)
+    assert report.n_dropped_unknown == 5 and report.n_observations == 1
+
+
 def test_a_robot_among_the_landmarks_is_an_error(tiny):
     _write(tiny / "Landmark_Groundtruth.dat", [(6, 1.0, 2.0, 0, 0), (2, -1.0, 0.5, 0, 0)])
     with pytest.raises(DatasetError, match="landmark subject 2 is not a landmark"):
@@ -252,6 +265,7 @@ def test_real_window_is_a_valid_episode_with_landmark_observations(robot1, tmp_p
     assert set(np.unique(ep.obs_id)) <= set(range(6, 21))
     np.testing.assert_array_equal(ep.landmark_ids, np.arange(6, 21))
     assert report.n_dropped_robot > 0  # robot 1 sees the other robots
+    assert report.n_dropped_unknown <= 2  # a spurious reading or two: below the warning
     assert ep.meta["robot"] == 1 and ep.meta["dataset"] == "dataset6"
     path = tmp_path / "robot1.npz"
     save_episode(ep, path)

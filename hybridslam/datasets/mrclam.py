@@ -23,7 +23,10 @@ How the episode is built:
 
 * Landmark ids are the dataset's subject numbers 6..20, found from the measured barcode through
   the dataset's own ``Barcodes.dat`` (the mapping differs between datasets). Measurements of
-  robots (subjects 1-5) and of barcodes in no table are dropped and counted in the report.
+  robots (subjects 1-5) and of barcodes in no table are dropped and counted in the report; a
+  :class:`~hybridslam.errors.DatasetWarning` says so when more than 1 % (and at least
+  ``UNKNOWN_WARN_MIN``) of the window's non-robot measurements carry an unknown barcode, which
+  points at another dataset's ``Barcodes.dat`` (dataset 6: 0-2 per robot, about 0.05 %).
 * The run is cut to the span that has ground truth (in dataset 6, robot 1's truth ends 128 s
   before its odometry). Time zero is the first odometry row inside that span; ``control_t`` is
   in seconds from it and the window is ``[start_s, start_s + duration_s]``.
@@ -54,7 +57,7 @@ import numpy as np
 from ..angles import wrap_angle
 from ..checks import check_int, set_fields
 from ..episode import Episode, cleaned_episode
-from ..errors import ConfigError, DatasetError
+from ..errors import ConfigError, DatasetError, DatasetWarning
 
 __all__ = [
     "DOWNLOAD_URL",
@@ -77,6 +80,8 @@ ROBOT_SUBJECTS = (1, 2, 3, 4, 5)
 # odometry std is the per-step white noise whose dead-reckoning spread over 1-5 s matches the
 # command's drift (the white residual is only 0.02 m/s, 0.1 rad/s); the observation std is the
 # central-95 % spread of the range and bearing residuals, rounded up.
+UNKNOWN_WARN_SHARE = 0.01  # of the window's non-robot measurements
+UNKNOWN_WARN_MIN = 5
 ODOMETRY_STD = (0.10, 0.25)  # [m/s, rad/s]
 OBSERVATION_STD = (0.20, 0.02)  # [m, rad]
 
@@ -361,6 +366,15 @@ class MrclamOptions:
         return episode
 
 
+def _warn_unknown_barcodes(n_unknown: int, n_candidates: int, root: str, robot: int) -> None:
+    if n_unknown >= UNKNOWN_WARN_MIN and n_unknown > UNKNOWN_WARN_SHARE * n_candidates:
+        warnings.warn(
+            f"MRCLAM robot {robot} in '{root}': {n_unknown} of the window's {n_candidates} "
+            f"measurements of non-robots ({100 * n_unknown / n_candidates:.1f} %) carry a barcode "
+            f"in no row of Barcodes.dat and are dropped; is Barcodes.dat this dataset's own?",
+            DatasetWarning, stacklevel=3)
+
+
 def load_mrclam(
     dataset_dir: str | os.PathLike,
     robot: int,
@@ -451,6 +465,8 @@ def load_mrclam(
     is_robot = np.isin(subjects, ROBOT_SUBJECTS)
     is_landmark = np.isin(subjects, raw.landmark_ids)
     keep = inside & is_landmark
+    _warn_unknown_barcodes(int(np.sum(inside & ~is_robot & ~is_landmark)),
+                           int(np.sum(inside & ~is_robot)), root, robot)
     obs_t = meas[keep, 0]
     obs_true_id = subjects[keep]
 

@@ -7,9 +7,11 @@ depends neither on the draw nor on particle ``i``'s current block. The centres h
 
 - the particle's target ``pi_i`` (its anchor and pre-lag map: conditioning variables),
 - fresh draws from the motion prior chain from the anchor,
-- *donors*: the blocks of other particles as they were before this move, never of a particle
-  that holds any of ``i``'s lag poses (a copy of ``i``'s block or of part of it: two copies of
-  one parent whose moves were rejected share the older epochs of their blocks).
+- *donors*: the blocks of other particles as they were before this move, never of a
+  *relative*, a particle that descends from the sampler of any of ``i``'s lag poses
+  (:meth:`~hybridslam.soft.lag.LagHistory.samplers`): a relative may hold a copy of ``i``'s
+  block or of part of it, or, once a walk has set the copies apart, the same block plus a
+  small step, correlated with ``i``'s own.
 
 Kinds (``proposals`` of :class:`~hybridslam.soft.resample_move.ResampleMoveOptions`):
 
@@ -46,9 +48,10 @@ def prior_draws(target, pid, rng, n_draws):
 
 def donor_blocks(d_frozen, lineage, pid, rng, n_draws, fallback):
     """(n_draws, n, L, 3) donors' innovations for particles ``pid``: uniform among the particles
-    that share none of ``i``'s lag poses (``lineage`` (L, M): per lag epoch, equal labels for
-    equal poses, :func:`~hybridslam.soft.resample_move.pose_labels`; a (M,) row is one label per
-    particle), ``fallback`` draws where a particle has none (every particle shares a pose)."""
+    of no common sampler at any lag epoch (``lineage`` (L, M): per lag epoch, the label of the
+    particle each descends from there, :meth:`~hybridslam.soft.lag.LagHistory.samplers`; a
+    (M,) row is one label per particle), ``fallback`` draws where a draw and three redraws
+    found none (every particle a relative, or nearly)."""
     lineage = np.atleast_2d(lineage)
     M = d_frozen.shape[0]
 
