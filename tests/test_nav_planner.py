@@ -52,6 +52,16 @@ def test_planner_reproducible_for_a_seed(name):
     assert a.iterations == b.iterations
 
 
+def test_verbose_plans_log_ompl_but_not_its_false_reseed_error(capfd):
+    planner = OmplPlanner(PlannerConfig(planner="rrtstar", iterations=100, verbose=True))
+    obs = _row_obstacles()
+    for index in range(2):  # the second setSeed comes after RNGs were made
+        planner.plan([0, 0], [10, 0], obs, BOUNDS, plan_seed(0, index))
+    err = "".join(capfd.readouterr())
+    assert "RRTstar" in err  # verbose: OMPL's own log reaches the console
+    assert "Random number generation already started" not in err
+
+
 def test_other_seed_other_tree():
     planner = OmplPlanner(PlannerConfig(planner="rrtstar", iterations=300, simplify=False))
     obs = _row_obstacles()

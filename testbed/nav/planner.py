@@ -37,7 +37,9 @@ finds the shortest route.
 
 Console output
 --------------
-OMPL's log level is set to ``LOG_NONE`` for every plan unless ``verbose`` is true. The OMPL
+OMPL's log level is set to ``LOG_NONE`` for every plan unless ``verbose`` is true; even then
+the seed is set silently (OMPL reports a reseed after the first RNG as breaking determinism,
+which it does not do here: every RNG of a plan is made after its seed). The OMPL
 objects of a plan live inside :meth:`OmplPlanner.plan` and are freed when it returns, so
 nanobind's leak report at interpreter exit has nothing to report.
 """
@@ -197,8 +199,12 @@ class OmplPlanner:
         ``bounds = (lo (2,), hi (2,))`` [m]; ``seed`` as from :func:`plan_seed`."""
         ob, og, ou = self._ob, self._og, self._ou
         cfg = self.cfg
-        ou.setLogLevel(ou.LOG_INFO if cfg.verbose else ou.LOG_NONE)
+        # OMPL logs an error at every setSeed after the first RNG was made ("will not lead to
+        # deterministic sampling"); it is wrong here, where each plan's objects are made after
+        # the call and so draw their seeds from the new one (the determinism tests show it)
+        ou.setLogLevel(ou.LOG_NONE)
         ou.RNG.setSeed(int(seed))
+        ou.setLogLevel(ou.LOG_INFO if cfg.verbose else ou.LOG_NONE)
         t0 = time.perf_counter()
         centres = np.ascontiguousarray(obstacles.centres, float).reshape(-1, 2)
         radii = np.ascontiguousarray(obstacles.radii, float).reshape(-1)
