@@ -86,6 +86,17 @@ def test_simulation_key_covers_the_episode_config_only():
     assert simulation_key(build_settings(compose_cfg("world=simple", "faults=none"))) == key
 
 
+def test_goals_key_only_a_navigation_episode():
+    # the waypoints task never reads the goals: other goals, same episode and condition
+    a = build_settings(compose_cfg("world=webmap"))
+    b = build_settings(compose_cfg("world=webmap", "world.goals=[[10.0,60.0]]"))
+    assert a.world.goals is not None and a.world.goals.tolist() != b.world.goals.tolist()
+    assert simulation_key(a) == simulation_key(b) and condition_key(a) == condition_key(b)
+    a, b = (build_settings(compose_cfg("world=webmap", "task=navigate", *x))
+            for x in ((), ("world.goals=[[10.0,60.0]]",)))
+    assert simulation_key(a) != simulation_key(b) and condition_key(a) != condition_key(b)
+
+
 def test_cache_misses_on_absent_stale_or_corrupt_files(tmp_path):
     cache = EpisodeCache(tmp_path)
     ep = _episode()

@@ -52,6 +52,7 @@ def test_documented_default_urdf_matches_the_generator():
         ({"encoder_ticks_per_rev": 0}, "encoder_ticks_per_rev"),
         ({"caster_offset": 1.5}, "chassis_length"),
         ({"caster_radius": 0.4}, "caster_radius"),
+        ({"ground_clearance": 0}, "ground_clearance"),  # the chassis on the floor: no motion
     ],
 )
 def test_bad_robot_config_names_the_key(kwargs, key):

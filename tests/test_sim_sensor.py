@@ -136,7 +136,8 @@ def test_large_scans_are_split_into_batches(world):
 @pytest.mark.parametrize(
     "kwargs, key",
     [({"fov_deg": 0}, "fov_deg"), ({"fov_deg": 400}, "fov_deg"), ({"n_rays": 0}, "n_rays"),
-     ({"max_range": -1}, "max_range"), ({"association": "oracle"}, "association")],
+     ({"max_range": -1}, "max_range"), ({"max_range": 0.04}, r"max_range.*> 0\.05"),
+     ({"association": "oracle"}, "association")],
 )
 def test_bad_sensor_config_names_the_key(kwargs, key):
     with pytest.raises(ConfigError, match=key):

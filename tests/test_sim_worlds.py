@@ -64,6 +64,16 @@ def test_world_to_yaml_round_trips(tmp_path):
     np.testing.assert_allclose(back.landmarks, spec.landmarks, atol=1e-6)
     np.testing.assert_allclose(back.waypoints, spec.waypoints, atol=1e-6)
     assert back.loops == spec.loops
+    assert back.goals is None
+
+
+def test_world_to_yaml_keeps_the_goals(tmp_path):
+    for name in ("webmap", "forest"):  # given goals, generated goals
+        spec = load_world(world_path(name))
+        assert spec.goals is not None
+        path = tmp_path / f"{name}.yaml"
+        path.write_text(world_to_yaml(spec))
+        np.testing.assert_allclose(load_world(path).goals, spec.goals, atol=1e-6)
 
 
 @pytest.mark.parametrize(

@@ -6,6 +6,7 @@ from __future__ import annotations
 import subprocess
 import sys
 
+import numpy as np
 import pytest
 from hydra import compose, initialize_config_dir
 
@@ -13,7 +14,7 @@ from hybridslam.errors import ConfigError, HybridSlamError
 from testbed.app.config import build_settings, conf_dir
 from testbed.app.paths import world_path
 from testbed.sim.robot import RobotConfig
-from testbed.sim.world_checks import WorldError, check_world, robot_radius
+from testbed.sim.world_checks import WorldError, check_world, footprint_distance, robot_radius
 from testbed.sim.worlds import load_world
 
 BASE = {"name": "t", "landmarks": [[10.0, 5.0], [20.0, -6.0]],
@@ -41,6 +42,28 @@ def test_a_robot_starting_inside_a_cylinder():
     gap = 0.3 + robot_radius(RobotConfig()) - 0.01
     with pytest.raises(WorldError, match="starts at"):
         check_world(_world(start_pose=[10.0 - gap, 5.0, 0.0]))
+
+
+@pytest.mark.parametrize("heading", [0.0, 1.0, -2.5])
+def test_a_cylinder_behind_the_axle_under_the_chassis(heading):
+    # the chassis reaches 0.95 m behind the axle, beyond the 0.66 m half width: a landmark
+    # 1.1 m behind the start (0.8 m from the chassis' centre line to its surface) was let
+    # through and the settling physics threw the robot 1.5 m forward
+    robot = RobotConfig()
+    back = np.array([np.cos(heading), np.sin(heading)])
+    for dist, refused in ((1.1, True), (robot.chassis_rear + 0.3 - 0.01, True),
+                          (robot.chassis_rear + 0.3 + 0.01, False)):
+        lm = (np.array([40.0, 40.0]) - dist * back).tolist()
+        world = _world(landmarks=[lm], start_pose=[40.0, 40.0, heading],
+                       waypoints=[[70.0, 40.0], [70.0, 70.0]])
+        if refused:
+            with pytest.raises(WorldError, match="chassis at start_pose.*overlaps landmark"):
+                check_world(world, route=False)
+        else:
+            check_world(world, route=False)
+    # the footprint: inside the box 0, beside a wheel its gap
+    d = footprint_distance(robot, [0.0, 0.0, 0.0], [[0.0, 0.0], [0.0, 1.0], [2.0, 0.0]])
+    np.testing.assert_allclose(d, [0.0, 1.0 - 0.66, 2.0 - (1.4 - 0.95)])
 
 
 @pytest.mark.parametrize("offset", [0.0, 0.5, 0.9])

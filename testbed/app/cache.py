@@ -79,7 +79,8 @@ def simulation_config(s, with_seed: bool = True) -> dict:
     """What decides a simulated episode, from the run's :class:`~testbed.app.config.Settings`.
 
     The world's ``source`` (a path) and ``generator`` (provenance of a random world, whose
-    landmarks are included anyway) and ``sim.gui`` do not change the episode and are left out.
+    landmarks are included anyway), its ``goals`` unless a task drives to them, and
+    ``sim.gui`` do not change the episode and are left out.
     A navigation run (``task``) adds the task and the planner, which steer it; active faults
     (``faults``, which change the odometry, the scans and even the robot's pose) are added too,
     so a clean run's key is what it was before faults existed.
@@ -88,15 +89,18 @@ def simulation_config(s, with_seed: bool = True) -> dict:
     pool. A random world (one with a ``generator``) is then its generator's parameters without
     its seed: each draw of a ``forest`` is a replicate of the condition "a forest of this kind".
     """
+    navigating = getattr(s, "task", None) is not None
     if not with_seed and getattr(s.world, "generator", None):
         world = world_condition(s.world)
     else:
         world = {f.name: getattr(s.world, f.name) for f in fields(s.world)
                  if f.name not in ("source", "generator")}
+    if not navigating:  # only a navigation task drives to the goals
+        world.pop("goals", None)
     sim = {f.name: getattr(s.sim, f.name) for f in fields(s.sim) if f.name != "gui"}
     out = {"world": world, "robot": s.robot, "sensor": s.sensor, "noise": s.noise, "sim": sim,
            "controller": s.controller}
-    if getattr(s, "task", None) is not None:
+    if navigating:
         out["task"] = s.task
         out["planner"] = s.planner
     if getattr(s, "faults", None) is not None:  # None unless a fault is active

@@ -85,7 +85,7 @@ class RobotConfig:
                 o, "chassis_height", self.chassis_height, **pos, unit="m"
             ),
             "ground_clearance": check_number(
-                o, "ground_clearance", self.ground_clearance, lo=0.0, unit="m"
+                o, "ground_clearance", self.ground_clearance, lo=0.0, lo_open=True, unit="m"
             ),
             "caster_radius": check_number(o, "caster_radius", self.caster_radius, **pos, unit="m"),
             "caster_mass": check_number(o, "caster_mass", self.caster_mass, **pos, unit="kg"),

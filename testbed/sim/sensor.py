@@ -77,7 +77,8 @@ class SensorConfig:
             fov_deg=check_number(o, "fov_deg", self.fov_deg, lo=0.0, lo_open=True, hi=360.0,
                                  unit="deg"),
             n_rays=check_int(o, "n_rays", self.n_rays, lo=1, hi=1_000_000),
-            max_range=check_number(o, "max_range", self.max_range, lo=0.0, lo_open=True,
+            # a reading below MIN_RANGE is dropped, so a shorter max_range sees nothing
+            max_range=check_number(o, "max_range", self.max_range, lo=MIN_RANGE, lo_open=True,
                                    unit="m"),
             rate_hz=check_number(o, "rate_hz", self.rate_hz, lo=0.0, lo_open=True, unit="Hz"),
             mount_height=check_number(o, "mount_height", self.mount_height, lo=0.0,

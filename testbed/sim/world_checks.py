@@ -34,7 +34,8 @@ from hybridslam.errors import ConfigError
 from .robot import RobotConfig
 from .worlds import WorldSpec, _segment_distance
 
-__all__ = ["WorldError", "check_goals", "check_world", "route_polyline", "robot_radius"]
+__all__ = ["WorldError", "check_goals", "check_world", "footprint_distance", "route_polyline",
+           "robot_radius"]
 
 _SHOW = 3  # problems named per message
 
@@ -47,6 +48,27 @@ def robot_radius(robot: RobotConfig | None = None) -> float:
     """The robot's half width [m]: ``track_width / 2 + wheel_width / 2``."""
     robot = robot or RobotConfig()
     return robot.track_width / 2 + robot.wheel_width / 2
+
+
+def footprint_distance(robot: RobotConfig, pose, points) -> np.ndarray:
+    """(P,) distance [m] from ``points`` (P, 2) to the robot's top-down footprint at ``pose``
+    (3,): the chassis box and the two wheels (0 inside). The chassis reaches
+    ``chassis_rear`` behind the axle, farther than the half width, so a disc of half-width
+    radius misses a landmark behind the start."""
+    pose = np.asarray(pose, float)
+    c, s = np.cos(pose[2]), np.sin(pose[2])
+    rel = np.asarray(points, float).reshape(-1, 2) - pose[:2]
+    x, y = c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1]  # body frame
+    half_w, t, w, r = robot.chassis_width / 2, robot.track_width / 2, robot.wheel_width / 2, \
+        robot.wheel_radius
+    boxes = [(-robot.chassis_rear, robot.chassis_length - robot.chassis_rear, -half_w, half_w),
+             (-r, r, t - w, t + w), (-r, r, -t - w, -t + w)]  # x0, x1, y0, y1
+    out = np.full(x.shape, np.inf)
+    for x0, x1, y0, y1 in boxes:
+        dx = np.maximum.reduce([x0 - x, np.zeros_like(x), x - x1])
+        dy = np.maximum.reduce([y0 - y, np.zeros_like(y), y - y1])
+        out = np.minimum(out, np.hypot(dx, dy))
+    return out
 
 
 def route_polyline(world: WorldSpec) -> np.ndarray:
@@ -146,6 +168,15 @@ def check_world(world: WorldSpec, robot: RobotConfig | None = None, *,
             f"{where}: the robot starts at ({start[0]:g}, {start[1]:g}) inside or touching "
             f"landmark(s) " + _list(f"{ids[i]} at {d_start[i]:.2f} m" for i in bad)
             + f" (needs > {clear:.2f} m = landmark_radius + robot half width); move start_pose")
+    gap = footprint_distance(robot or RobotConfig(), world.start_pose, lm) - r_lm
+    bad = np.flatnonzero(gap <= 0.0)
+    if bad.size:  # behind the axle the chassis reaches beyond the half width
+        raise WorldError(
+            f"{where}: the robot's chassis at start_pose ({start[0]:g}, {start[1]:g}, "
+            f"{world.start_pose[2]:g} rad) overlaps landmark(s) "
+            + _list(f"{ids[i]} at {d_start[i]:.2f} m from the axle" for i in bad)
+            + f" (the chassis reaches {(robot or RobotConfig()).chassis_rear:.2f} m behind the "
+            "axle); move start_pose or the landmark")
     tree = cKDTree(lm)
     hits = tree.query_ball_point(world.waypoints, clear)
     bad_wp = [(w, i) for w, near in enumerate(hits) for i in sorted(near)

@@ -465,4 +465,7 @@ def world_to_yaml(world: WorldSpec) -> str:
     lines += [f"  - [{x:.6f}, {y:.6f}]" for x, y in world.landmarks]
     lines.append("waypoints:")
     lines += [f"  - [{x:.6f}, {y:.6f}]" for x, y in world.waypoints]
+    if world.goals is not None:  # task=navigate's, which a forest world makes
+        lines.append("goals:")
+        lines += [f"  - [{x:.6f}, {y:.6f}]" for x, y in world.goals]
     return "\n".join(lines) + "\n"
