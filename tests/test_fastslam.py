@@ -301,6 +301,8 @@ def test_update_rejects_repeated_and_unknown_ids():
         f.update(z, [3, 3])
     with pytest.raises(ConfigError, match="association=unknown"):
         f.update(z, [3, -1])
+    with pytest.raises(ConfigError, match="association=unknown"):  # not "split it"
+        f.update(z, [-1, -1])
 
 
 def test_slots_are_stable_per_id():

@@ -180,12 +180,12 @@ class FastSLAM:
             raise InputError(f"FastSLAM.update: ids must be {z.shape[0]} integers (one per row "
                              f"of z), got {ids.dtype} shape {ids.shape}")
         id_list = ids.tolist()  # a handful of ids: Python's set beats numpy's unique here
-        if len(set(id_list)) != len(id_list):
-            raise ConfigError("an epoch must observe each landmark id at most once; split it")
-        if id_list and min(id_list) < 0:
+        if id_list and min(id_list) < 0:  # first: splitting cannot help hidden ids
             raise ConfigError(
                 "observations with unknown association (id -1) need association=unknown"
             )
+        if len(set(id_list)) != len(id_list):
+            raise ConfigError("an epoch must observe each landmark id at most once; split it")
         slots = np.repeat(self.slots_for_ids(ids)[None], self.particles.size, axis=0)
         return self.update_slots(z, slots)
 
