@@ -29,7 +29,8 @@ import numpy as np  # noqa: E402
 from hybridslam.errors import HybridSlamError  # noqa: E402
 from hybridslam.evaluation import evaluate  # noqa: E402
 from hybridslam.variants import run_variant  # noqa: E402
-from testbed.app.config import dataset_config, episode_from_dataset  # noqa: E402
+from testbed.app.config import dataset_config  # noqa: E402
+from testbed.app.sources import episode_from_dataset  # noqa: E402
 
 REPO = Path(__file__).resolve().parents[1]
 # unknown association needs the sensor's own precision to tell landmarks 0.2 m apart
