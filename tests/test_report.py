@@ -306,3 +306,110 @@ def test_a_job_marked_running_is_running_only_while_its_process_lives(tmp_path):
         assert _ended(job) == want, name
     (tmp_path / "live" / "run_status.json").write_text('{"status": "interrupted"}')
     assert _ended(tmp_path / "live") == "interrupted"
+
+
+def _snapshot(folder):
+    """{relative path: (bytes, mtime_ns)} of every file below ``folder``."""
+    return {p.relative_to(folder): (p.read_bytes(), p.stat().st_mtime_ns)
+            for p in sorted(folder.rglob("*")) if p.is_file()}
+
+
+def _two_episodes(tmp_path, variants=("fastslam1", "ga_fastslam"), **extra):
+    for seed in range(3):
+        for i, variant in enumerate(variants):
+            _write(tmp_path / "runs", variant, seed, 1.0 + seed + i, **extra)
+
+
+def test_a_metric_no_run_has_is_named_with_the_keys_near_it_and_nothing_written(tmp_path,
+                                                                                capsys):
+    # a typo of rmse_pose_m used to report every label as UNPAIRED, exit 0, over the old csv
+    _two_episodes(tmp_path)
+    assert main([str(tmp_path / "runs"), "--no-figures", "--out", str(tmp_path / "out")]) == 0
+    before = _snapshot(tmp_path / "out")
+    capsys.readouterr()
+    assert main([str(tmp_path / "runs"), "--metric", "rmse_pose", "--no-figures",
+                 "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert "no run has the metric 'rmse_pose'" in err and "rmse_pose_m" in err
+    assert err.count("\n") == 1 and _snapshot(tmp_path / "out") == before
+
+
+def test_a_baseline_no_group_has_is_an_error_naming_its_labels(tmp_path, capsys):
+    _two_episodes(tmp_path)
+    assert main([str(tmp_path / "runs"), "--baseline", "fastslam_one", "--no-figures"]) == 2
+    err = capsys.readouterr().err
+    assert "baseline 'fastslam_one'" in err and "its labels: fastslam1, ga_fastslam" in err
+    # a label or a variant asked for is taken; without --baseline and without fastslam1 a
+    # group falls back to its first label, and its header says so
+    assert main([str(tmp_path / "runs"), "--baseline", "ga_fastslam", "--no-figures"]) == 0
+    assert "baseline ga_fastslam; 3 paired episodes" in capsys.readouterr().out
+    _two_episodes(tmp_path / "other", variants=("ga_fastslam", "pso_fastslam"))
+    assert main([str(tmp_path / "other" / "runs"), "--no-figures"]) == 0
+    assert ("baseline ga_fastslam (no fastslam1 in this group: its first label); 3 paired"
+            in capsys.readouterr().out)
+
+
+@pytest.mark.parametrize("key, value, args", [
+    ("aligned_on", "landmarks", ["--metric", "aligned_on"]),      # a string key of every run
+    ("rm_acceptance", "high", ["--metric", "rm_acceptance"]),     # outside runs.NUMERIC
+    ("rmse_pose_m", float("inf"), []),                            # not finite
+    ("filter_seed", "0", []),                                     # read for the duplicates
+    ("variant", ["fastslam1"], []),                               # not a string
+])
+def test_a_value_the_report_reads_that_is_not_a_number_is_named(tmp_path, capsys, key, value,
+                                                                  args):
+    _two_episodes(tmp_path, rm_acceptance=0.4)
+    path = next((tmp_path / "runs").glob("fastslam1-1-*/metrics.json"))
+    m = json.loads(path.read_text())
+    m[key] = value
+    path.write_text(json.dumps(m))
+    assert main([str(tmp_path / "runs"), "--no-figures", *args]) == 2
+    err = capsys.readouterr().err
+    assert f"'{path}': " in err and f"{key} = {value!r} is not a " in err
+    assert err.count("\n") == 1
+
+
+@pytest.mark.parametrize("content, word", [
+    ("", "is empty"),
+    ("step,t,foo\n1,0.1,2\n", "lacks the column(s) nees_pose"),
+    ("step,t,nees_pose,nees_position\n1,0.1,abc,2\n", "line 2: a cell is not a number"),
+    ("step,t,nees_pose,nees_position\n1,0.1,2\n", "line 2: 3 cells"),
+])
+def test_a_malformed_nees_csv_is_named(tmp_path, capsys, content, word):
+    _two_episodes(tmp_path)
+    path = next((tmp_path / "runs").glob("fastslam1-1-*")) / "nees.csv"
+    path.write_text(content)
+    assert main([str(tmp_path / "runs"), "--no-figures"]) == 2
+    err = capsys.readouterr().err
+    assert f"'{path}'" in err and word in err and err.count("\n") == 1
+
+
+def test_an_empty_cell_of_nees_csv_is_a_step_without_a_value(tmp_path):
+    # evidence.write_nees_csv writes a non-finite NEES as an empty cell
+    _two_episodes(tmp_path)
+    for d in (tmp_path / "runs").iterdir():
+        (d / "nees.csv").write_text("step,t,nees_pose,nees_position\n0,0.1,,\n1,0.2,2.0,1.0\n"
+                                    "2,0.3,100.0,1.0\n")
+    rows = _rows(tmp_path)
+    assert {float(r["nees_in_band"]) for r in rows} == {0.5}
+
+
+def test_a_bad_input_in_a_later_group_leaves_the_previous_report_as_it_was(tmp_path, capsys):
+    # the figures of the first group used to be rewritten before the second group's
+    # nees.csv failed, leaving new figures beside old tables
+    for cond in ("c1", "c2"):
+        for seed in range(3):
+            for i, variant in enumerate(("fastslam1", "ga_fastslam")):
+                _write(tmp_path / "runs", variant, seed, 1.0 + seed + i, condition=cond)
+    for d in (tmp_path / "runs").iterdir():
+        (d / "nees.csv").write_text("step,t,nees_pose,nees_position\n0,0.1,2.0,1.0\n"
+                                    "1,0.2,3.0,1.5\n")
+    out = tmp_path / "out"
+    assert main([str(tmp_path / "runs"), "--out", str(out)]) == 0
+    before = _snapshot(out)
+    assert any(p.parts[0] == "figures" for p in before)
+    capsys.readouterr()
+    (next((tmp_path / "runs").glob("ga_fastslam-2-*-c2")) / "nees.csv").write_text("")
+    assert main([str(tmp_path / "runs"), "--out", str(out)]) == 2
+    assert "nees.csv' is empty" in capsys.readouterr().err
+    assert _snapshot(out) == before

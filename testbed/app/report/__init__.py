@@ -14,8 +14,12 @@ within an episode first (:mod:`.tables`), and writes into ``--out`` (default: th
 - ``summary.md``: the same as tables (also printed), with the job line first;
 - ``figures/GROUP_KIND.png`` (:mod:`.figures`).
 
+Every input is read and checked, and every table's and figure's data computed, before anything
+is written: a bad input leaves a previous ``--out`` as it was.
+
 Exit status: 0; 1 with ``--strict`` when jobs are missing or failed; 2 on a bad input (a
-folder without runs, a metrics file that is not an object, a non-numeric metric, ...).
+folder without runs, a metrics file that is not an object, a non-numeric metric, a ``--metric``
+no run has, a ``--baseline`` that is not a label of a group, a malformed ``nees.csv``, ...).
 Formulas: ``docs/metrics.md``.
 """
 
@@ -31,8 +35,17 @@ from pathlib import Path
 from hybridslam.errors import HybridSlamError
 
 from .. import outputs
-from .runs import JobStatus, ReportError, Run
-from .tables import DEFAULT_METRICS, choose_baseline, load_groups, paired_episodes, summary_rows
+from .runs import JobStatus, ReportError, Run, check_numbers
+from .tables import (
+    DEFAULT_BASELINE,
+    DEFAULT_METRICS,
+    check_metrics,
+    choose_baseline,
+    group_runs,
+    load_groups,
+    paired_episodes,
+    summary_rows,
+)
 
 __all__ = ["CSV_COLUMNS", "ReportError", "Run", "JobStatus", "main", "report"]
 
@@ -48,7 +61,10 @@ def _f(x, fmt="{:.3f}"):
     return fmt.format(x)
 
 
-def markdown(status: JobStatus, groups, rows_by_group, figures) -> str:
+def markdown(status: JobStatus, groups, rows_by_group, figures, bases=None,
+             wanted: str | None = None) -> str:
+    """The report's text; ``bases``: each group's baseline (default: its rows'), ``wanted``:
+    the ``--baseline`` asked for (None: the default, whose absence a group's header says)."""
     lines = [status.line(), "",
              "mean ± 95 % t margin over episodes (a variant's filter seeds averaged within each "
              "episode first; fs sd: their pooled spread); % = (baseline - variant) / baseline "
@@ -57,11 +73,16 @@ def markdown(status: JobStatus, groups, rows_by_group, figures) -> str:
              "95 % chi-square(3) band", ""]
     for g in groups:
         rows = rows_by_group[g.name]
-        baseline = rows[0]["baseline"] if rows else ""
+        baseline = (bases or {}).get(g.name) or rows[0]["baseline"]
         episodes, unpaired = paired_episodes(g, baseline)
+        fallback = ("" if wanted is not None or baseline.split(" ")[0].split("@")[0]
+                    == DEFAULT_BASELINE else f" (no {DEFAULT_BASELINE} in this group: its first "
+                    "label)")
         lines += [f"## {g.name}", "", f"condition: {g.description} (condition_key "
-                  f"{(g.condition or 'none')[:16]}); baseline {baseline}; "
+                  f"{(g.condition or 'none')[:16]}); baseline {baseline}{fallback}; "
                   f"{len(episodes)} paired episodes", ""]
+        if not rows:
+            lines += ["no run of this group has a value of the metrics asked for", ""]
         if unpaired:
             lines += ["UNPAIRED (no episode in common with the baseline, never compared): "
                       + ", ".join(unpaired), ""]
@@ -98,21 +119,38 @@ def _csv(rows) -> str:
     return buf.getvalue()
 
 
-def report(folders, out: Path, baseline: str = "fastslam1", metrics=DEFAULT_METRICS,
-           figures: bool = True) -> tuple[JobStatus, str, list[dict]]:
-    """Read, compare, write; returns ``(job status, markdown text, csv rows)``."""
-    status, groups = load_groups(folders)
-    rows_by_group, figs, all_rows = {}, {}, []
-    for g in groups:
-        base = choose_baseline(g, baseline)
-        rows = summary_rows(g, base, metrics)
-        rows_by_group[g.name] = rows
-        all_rows += rows
-        if figures:
-            from .figures import write_figures
+def _read_inputs(groups, metrics, asked: bool) -> None:
+    """Check every input the tables and figures read, before anything is written: the
+    metrics (each asked-for key some run has, every value a number) and every ``nees.csv``."""
+    runs = [r for g in groups for r in group_runs(g)]
+    if asked:
+        check_metrics(runs, metrics)
+    else:
+        check_numbers(runs, metrics)
+    for r in runs:
+        _ = r.nees  # read and checked once (Run.nees), for the tables and the NEES figure
 
-            figs[g.name] = write_figures(out / "figures", g, rows, base)
-    text = markdown(status, groups, rows_by_group, figs)
+
+def report(folders, out: Path, baseline: str | None = None, metrics=None,
+           figures: bool = True) -> tuple[JobStatus, str, list[dict]]:
+    """Read, compare, write; returns ``(job status, markdown text, csv rows)``. ``baseline``:
+    a label or variant every group must have (None: fastslam1 where a group has it, else its
+    first label); ``metrics``: keys some run must have (None: :data:`DEFAULT_METRICS`, those
+    the runs have). All of it is computed before the first file is written."""
+    status, groups = load_groups(folders)
+    _read_inputs(groups, metrics or DEFAULT_METRICS, metrics is not None)
+    bases = {g.name: choose_baseline(g, baseline) for g in groups}
+    rows_by_group = {g.name: summary_rows(g, bases[g.name], metrics or DEFAULT_METRICS)
+                     for g in groups}
+    all_rows = [r for g in groups for r in rows_by_group[g.name]]
+    figs = {}
+    if figures:
+        from .figures import write_figures
+
+        for g in groups:
+            figs[g.name] = write_figures(out / "figures", g, rows_by_group[g.name],
+                                         bases[g.name])
+    text = markdown(status, groups, rows_by_group, figs, bases, baseline)
     out.mkdir(parents=True, exist_ok=True)
     outputs.write_atomic(out / "summary.csv", lambda fh: fh.write(_csv(all_rows)))
     outputs.write_atomic(out / "summary.md", lambda fh: fh.write(text))
@@ -123,8 +161,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="hybridslam-report", description=__doc__.split("\n")[0])
     parser.add_argument("folders", type=Path, nargs="+", metavar="SWEEP_DIR",
                         help="multirun (or any) folders of runs")
-    parser.add_argument("--baseline", default="fastslam1",
-                        help="label or variant to compare against (default fastslam1)")
+    parser.add_argument("--baseline",
+                        help="label or variant to compare against, in every group (default "
+                             "fastslam1 where a group has it, else the group's first label)")
     parser.add_argument("--metric", action="append", dest="metrics",
                         help=f"metric key (repeatable; default {', '.join(DEFAULT_METRICS)})")
     parser.add_argument("--out", type=Path, help="where summary.* and figures/ go (default: "
@@ -136,7 +175,8 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         status, text, _ = report(args.folders, args.out or args.folders[0], args.baseline,
-                                 tuple(args.metrics or DEFAULT_METRICS), not args.no_figures)
+                                 tuple(args.metrics) if args.metrics else None,
+                                 not args.no_figures)
     except HybridSlamError as err:
         print(f"hybridslam-report: error: {' '.join(str(err).split())}", file=sys.stderr)
         return 2

@@ -110,11 +110,9 @@ def fig_paired(path, g, baseline):
 
 
 def _nees_series(run):
-    path = run.folder / "nees.csv"
-    if not path.is_file():
-        return None
-    data = np.genfromtxt(path, delimiter=",", names=True)
-    return np.atleast_1d(data["t"]), np.atleast_1d(data["nees_pose"])
+    """``(t, nees_pose)`` of the run, None without a nees.csv (read and checked once,
+    :attr:`~.runs.Run.nees`)."""
+    return run.nees
 
 
 def anees_at(series, times) -> np.ndarray:

@@ -15,27 +15,32 @@ started). Only finished runs enter a mean.
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 import os
 import socket
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
+
+import numpy as np
 
 from hybridslam.errors import HybridSlamError
 
 from ..rundir import FINISHED, is_run_control, read_status
 
-__all__ = ["JobStatus", "ReportError", "Run", "job_status", "load_runs"]
+__all__ = ["JobStatus", "ReportError", "Run", "check_numbers", "job_status", "load_runs",
+           "not_a_number", "read_nees"]
 
 REQUIRED = ("variant", "seed", "particles", "episode_sha256")
-#: metrics the report reads; each must be a number or null
+#: metrics the report reads; each must be a finite number or null
 NUMERIC = ("rmse_pose_m", "rmse_landmarks_m", "rmse_pose_aligned_m", "rmse_landmarks_aligned_m",
            "rmse_pose_ref_m", "rmse_landmarks_ref_m", "reference_rmse_pose_m",
            "msd_pose_post_m2", "msd_landmarks_post_m2", "rmse_pose_post_m",
            "rmse_landmarks_post_m", "reference_mc_pose_m", "reference_mc_landmarks_m",
            "nees_pose_mean", "nees_pose_median", "neff_mean", "ancestors_final",
-           "filter_us_per_step", "filter_cpu_us_per_step", "particles", "seed")
+           "filter_us_per_step", "filter_cpu_us_per_step", "particles", "seed", "filter_seed")
 
 
 class ReportError(HybridSlamError):
@@ -54,6 +59,81 @@ class Run:
     def folder(self) -> Path:
         return self.path.parent
 
+    @property
+    def sweep(self) -> Path:
+        """The folder of the sweep that made the run: its job folder's parent (Hydra's sweep
+        folder, or benchmarks/pool_sweeps.py's copy of one). CPU times compare within one
+        sweep only: a shared machine's speed drifts between two."""
+        return self.folder.parent
+
+    @cached_property
+    def nees(self) -> tuple[np.ndarray, np.ndarray] | None:
+        """``(t, nees_pose)`` of the run's ``nees.csv`` (:func:`read_nees`), read once: the
+        report reads every run's file before it writes anything."""
+        return read_nees(self.folder / "nees.csv")
+
+
+def not_a_number(v) -> bool:
+    """Whether ``v`` is neither null nor a finite number (a string, a bool, a list, NaN, inf):
+    what no metric the reports read may be (metrics.json writes NaN and inf as null)."""
+    if v is None:
+        return False
+    return isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v)
+
+
+def _shown(v) -> str:
+    text = repr(v)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def check_numbers(runs, keys) -> None:
+    """A ReportError naming the file, the key and the value where a run's value of one of
+    ``keys`` is not a finite number or null (:func:`not_a_number`): a metric a report reads
+    beyond :data:`NUMERIC` (``--metric`` keys, the navigation outcomes)."""
+    for run in runs:
+        for key in keys:
+            v = run.metrics.get(key)
+            if not_a_number(v):
+                raise ReportError(f"'{run.path}': metric {key} = {_shown(v)} is not a number")
+
+
+def read_nees(path: Path) -> tuple[np.ndarray, np.ndarray] | None:
+    """``(t, nees_pose)`` of a ``nees.csv`` (:func:`testbed.app.evidence.write_nees_csv`: a
+    header with ``t`` and ``nees_pose``, then rows of numbers, an empty cell a step without a
+    value, NaN); None without the file or without rows. An empty file, a header without those
+    columns, or a row of another length or with a cell that is not a number is a ReportError
+    naming the file (and the line)."""
+    if not path.is_file():
+        return None
+    try:
+        with path.open(newline="") as fh:
+            lines = list(csv.reader(fh))
+    except (OSError, UnicodeDecodeError, csv.Error) as err:
+        raise ReportError(f"'{path}' is not a readable CSV file: {err}") from err
+    if not lines:
+        raise ReportError(f"'{path}' is empty: no header (step,t,nees_pose,...); rerun the "
+                          "run or delete the file")
+    header = [h.strip() for h in lines[0]]
+    lacking = [c for c in ("t", "nees_pose") if c not in header]
+    if lacking:
+        raise ReportError(f"'{path}': the header {','.join(header)} lacks the column(s) "
+                          + ", ".join(lacking))
+    cols = [header.index("t"), header.index("nees_pose")]
+    values = []
+    for number, row in enumerate(lines[1:], start=2):
+        if len(row) != len(header):
+            raise ReportError(f"'{path}', line {number}: {len(row)} cells, the header has "
+                              f"{len(header)}")
+        try:
+            values.append([float(row[c]) if row[c].strip() else math.nan for c in cols])
+        except ValueError as err:
+            raise ReportError(f"'{path}', line {number}: a cell is not a number ({err})"
+                              ) from err
+    if not values:
+        return None
+    table = np.array(values, dtype=float)
+    return table[:, 0], table[:, 1]
+
 
 def _metrics_of(path: Path, m) -> dict:
     """``m``, a metrics.json's content, if it is an object with the keys and numbers the report
@@ -65,13 +145,11 @@ def _metrics_of(path: Path, m) -> dict:
         raise ReportError(f"'{path}' lacks the key(s) {', '.join(missing)}"
                           + (" (made before runs recorded their episode; rerun it)"
                              if "episode_sha256" in missing else ""))
+    if not isinstance(m["variant"], str):
+        raise ReportError(f"'{path}': variant = {_shown(m['variant'])} is not a string")
     for key in NUMERIC:
-        v = m.get(key)
-        if v is None:
-            continue
-        if isinstance(v, bool) or not isinstance(v, (int, float)) or (
-                isinstance(v, float) and math.isnan(v)):
-            raise ReportError(f"'{path}': metric {key} = {v!r} is not a number")
+        if not_a_number(m.get(key)):
+            raise ReportError(f"'{path}': metric {key} = {_shown(m.get(key))} is not a number")
     return m
 
 

@@ -28,6 +28,7 @@
 
 from __future__ import annotations
 
+import difflib
 import math
 import re
 from collections import defaultdict
@@ -38,10 +39,10 @@ import numpy as np
 from hybridslam.metrics import nees_band
 from hybridslam.stats import mean_margin, paired_wilcoxon, percentage_error
 
-from .runs import JobStatus, ReportError, Run, job_status, load_runs
+from .runs import JobStatus, ReportError, Run, check_numbers, job_status, load_runs
 
-__all__ = ["DEFAULT_METRICS", "Group", "build_groups", "load_groups", "summary_rows",
-           "nees_in_band"]
+__all__ = ["DEFAULT_BASELINE", "DEFAULT_METRICS", "Group", "build_groups", "check_metrics",
+           "condition_of", "group_runs", "load_groups", "summary_rows", "nees_in_band"]
 
 DEFAULT_METRICS = ("rmse_pose_m", "rmse_landmarks_m", "rmse_pose_aligned_m",
                    "rmse_landmarks_aligned_m", "rmse_pose_ref_m", "rmse_landmarks_ref_m")
@@ -130,6 +131,27 @@ def _reference_of(m: dict):
     return (m.get("reference_particles"), m.get("reference_seed"), m.get("reference_runs", 1))
 
 
+def condition_of(m: dict) -> str:
+    """What a run's group is (module docstring): its ``condition_key``, else its world."""
+    return m.get("condition_key") or f"world:{m.get('world')}"
+
+
+def _check_reference(run: Run, cond: str, references: dict) -> None:
+    """A ReportError when ``run`` was scored against another posterior reference than an
+    earlier run of its condition (settings): their distances to the reference are not
+    comparable."""
+    m = run.metrics
+    ref = _reference_of(m)
+    if ref is not None:
+        first = references.setdefault(cond, (ref, run))
+        if first[0] != ref:
+            raise ReportError(
+                "two runs of one condition measured against different posterior references "
+                f"(particles, seed, runs) {first[0]} in '{first[1].path}' and {ref} in "
+                f"'{run.path}': their *_ref_* distances are not comparable; report them "
+                "apart or rerun one with the other's reference_* settings")
+
+
 def build_groups(runs: list[Run]) -> list[Group]:
     """Runs by condition, label and episode; two runs of one label, episode and filter seed are
     an error naming both, and so are two runs of one condition whose distances to the posterior
@@ -138,7 +160,7 @@ def build_groups(runs: list[Run]) -> list[Group]:
     references: dict = {}
     for run, label in zip(runs, labels(runs), strict=True):
         m = run.metrics
-        cond = m.get("condition_key") or f"world:{m.get('world')}"
+        cond = condition_of(m)
         # a kinematic episode (sim.engine=kinematic) says so in its group's name
         name = str(m.get("world")) + (f" ({m['engine']})" if m.get("engine") else "")
         g = by_condition.setdefault(cond, Group(name, m.get("condition_key")))
@@ -149,15 +171,7 @@ def build_groups(runs: list[Run]) -> list[Group]:
                 raise ReportError(f"two runs of {label} on one episode with filter seed {fs}: "
                                   f"'{other.path}' and '{run.path}'")
         episode_runs.append(run)
-        ref = _reference_of(m)
-        if ref is not None:
-            first = references.setdefault(cond, (ref, run))
-            if first[0] != ref:
-                raise ReportError(
-                    "two runs of one condition measured against different posterior references "
-                    f"(particles, seed, runs) {first[0]} in '{first[1].path}' and {ref} in "
-                    f"'{run.path}': their *_ref_* distances are not comparable; report them "
-                    "apart or rerun one with the other's reference_* settings")
+        _check_reference(run, cond, references)
     groups = sorted(by_condition.values(), key=lambda g: (g.name, str(g.condition)))
     names = defaultdict(int)
     for g in groups:
@@ -183,6 +197,24 @@ def load_groups(folders) -> tuple[JobStatus, list[Group]]:
     return status, build_groups(load_runs(folders, status))
 
 
+def group_runs(g: Group) -> list[Run]:
+    """Every run of group ``g``."""
+    return [r for label_runs in g.runs.values() for rs in label_runs.values() for r in rs]
+
+
+def check_metrics(runs: list[Run], metrics) -> None:
+    """A ReportError naming the first of ``metrics`` (keys asked for) that no run has, with the
+    keys of the runs nearest to it (a mistyped ``--metric`` would otherwise be left out of
+    every table, silently), or a run's value of one that is not a number (the file named)."""
+    keys = sorted({k for r in runs for k in r.metrics})
+    for metric in metrics:
+        if not any(metric in r.metrics for r in runs):
+            near = difflib.get_close_matches(metric, keys, n=5, cutoff=0.0)
+            raise ReportError(f"no run has the metric {metric!r} (keys nearest to it: "
+                              f"{', '.join(near)})")
+    check_numbers(runs, metrics)
+
+
 def _value(run: Run, metric: str) -> float:
     v = run.metrics.get(metric)
     return float("nan") if v is None else float(v)
@@ -190,12 +222,11 @@ def _value(run: Run, metric: str) -> float:
 
 def nees_in_band(run: Run) -> float:
     """Share of the rows of the run's ``nees.csv`` whose pose NEES lies in the single-run 95 %
-    chi-square(3) band (NaN without the file)."""
-    path = run.folder / "nees.csv"
-    if not path.is_file():
+    chi-square(3) band (NaN without the file; a malformed file is a ReportError naming it,
+    :func:`~.runs.read_nees`)."""
+    if run.nees is None:
         return float("nan")
-    data = np.genfromtxt(path, delimiter=",", names=True)
-    nees = np.atleast_1d(data["nees_pose"])
+    nees = run.nees[1]
     nees = nees[np.isfinite(nees)]
     if not nees.size:
         return float("nan")
@@ -218,6 +249,9 @@ def _per_episode(label_runs: dict, episodes, metric: str):
 def paired_episodes(g: Group, baseline: str) -> tuple[list, list]:
     """(episodes shared by the baseline and every label that shares any with it, the labels
     that share none)."""
+    if baseline not in g.runs:  # never add it to the group's labels (g.runs is a defaultdict)
+        raise ReportError(f"baseline {baseline!r} is not a label of group {g.name}; its labels: "
+                          f"{', '.join(g.order)}")
     base = set(g.runs[baseline])
     unpaired = [lab for lab in g.order if lab != baseline and not base & set(g.runs[lab])]
     common = base
@@ -229,12 +263,25 @@ def paired_episodes(g: Group, baseline: str) -> tuple[list, list]:
     return sorted(common, key=lambda e: (first[e], e)), unpaired
 
 
-def choose_baseline(g: Group, wanted: str) -> str:
-    """``wanted`` as a label, or the first label of variant ``wanted``, or the first label."""
-    if wanted in g.runs:
-        return wanted
-    of_variant = [lab for lab in g.order if lab.split(" ")[0].split("@")[0] == wanted]
-    return of_variant[0] if of_variant else g.order[0]
+#: the baseline when none is asked for, if the group has it
+DEFAULT_BASELINE = "fastslam1"
+
+
+def choose_baseline(g: Group, wanted: str | None = None) -> str:
+    """``wanted`` as a label, or the first label of variant ``wanted``; a ReportError naming
+    the group's labels when it has neither (a mistyped ``--baseline`` would otherwise compare
+    against another label than the one asked for). Without ``wanted``: :data:`DEFAULT_BASELINE`
+    the same way, else the group's first label."""
+    for name in ([wanted] if wanted is not None else [DEFAULT_BASELINE]):
+        if name in g.runs:
+            return name
+        of_variant = [lab for lab in g.order if lab.split(" ")[0].split("@")[0] == name]
+        if of_variant:
+            return of_variant[0]
+    if wanted is not None:
+        raise ReportError(f"baseline {wanted!r} is neither a label nor a variant of group "
+                          f"{g.name}; its labels: {', '.join(g.order)}")
+    return g.order[0]
 
 
 def summary_rows(g: Group, baseline: str, metrics=DEFAULT_METRICS) -> list[dict]:
