@@ -413,3 +413,21 @@ def test_a_bad_input_in_a_later_group_leaves_the_previous_report_as_it_was(tmp_p
     assert main([str(tmp_path / "runs"), "--out", str(out)]) == 2
     assert "nees.csv' is empty" in capsys.readouterr().err
     assert _snapshot(out) == before
+
+
+def test_runs_of_one_episode_scored_against_different_references_are_refused(tmp_path):
+    # the same reference settings, but another reference (other code, another cache) on one
+    # episode: its fingerprint, the reference's own truth error and Monte Carlo error, differs
+    ref = {"rmse_pose_ref_m": 1.0, "reference_particles": 10000, "reference_seed": 0,
+           "reference_runs": 8}
+    for seed in range(3):
+        fp = {"reference_rmse_pose_m": 0.5 + seed, "reference_mc_pose_m": 0.2 + seed}
+        _write(tmp_path / "runs", "fastslam1", seed, 1.0, **ref, **fp)
+        _write(tmp_path / "runs", "ga_fastslam", seed, 1.0, **ref, **fp)
+        _write(tmp_path / "runs", "dead_reckoning", seed, 9.0)   # no reference: never refused
+    assert len(build_groups(load_runs([tmp_path / "runs"]))) == 1
+    _write(tmp_path / "runs", "pso_fastslam", 1, 1.0, **ref, reference_rmse_pose_m=1.5,
+           reference_mc_pose_m=1.3)
+    with pytest.raises(ReportError, match=r"two runs of episode c1-episode-1 scored against "
+                       r"different posterior references .*pso_fastslam"):
+        build_groups(load_runs([tmp_path / "runs"]))

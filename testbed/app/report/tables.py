@@ -131,15 +131,27 @@ def _reference_of(m: dict):
     return (m.get("reference_particles"), m.get("reference_seed"), m.get("reference_runs", 1))
 
 
+def _fingerprint(m: dict):
+    """The per-episode identity of the posterior reference a run was scored against, or None
+    without one: the reference's own truth error and, for a pooled reference, one reference
+    run's Monte Carlo error (``reference_rmse_pose_m``, ``reference_mc_pose_m``). One reference
+    gives every run of its episode the same two numbers; another (other code, another cache)
+    gives others even where the settings (:func:`_reference_of`) agree."""
+    if m.get("rmse_pose_ref_m") is None:
+        return None
+    fp = (m.get("reference_rmse_pose_m"), m.get("reference_mc_pose_m"))
+    return None if fp == (None, None) else fp
+
+
 def condition_of(m: dict) -> str:
     """What a run's group is (module docstring): its ``condition_key``, else its world."""
     return m.get("condition_key") or f"world:{m.get('world')}"
 
 
-def _check_reference(run: Run, cond: str, references: dict) -> None:
+def _check_reference(run: Run, cond: str, references: dict, fingerprints: dict) -> None:
     """A ReportError when ``run`` was scored against another posterior reference than an
-    earlier run of its condition (settings): their distances to the reference are not
-    comparable."""
+    earlier run of its condition (settings) or of its episode (fingerprint): their distances to
+    the reference are not comparable."""
     m = run.metrics
     ref = _reference_of(m)
     if ref is not None:
@@ -150,14 +162,26 @@ def _check_reference(run: Run, cond: str, references: dict) -> None:
                 f"(particles, seed, runs) {first[0]} in '{first[1].path}' and {ref} in "
                 f"'{run.path}': their *_ref_* distances are not comparable; report them "
                 "apart or rerun one with the other's reference_* settings")
+    fp = _fingerprint(m)
+    if fp is not None:
+        first = fingerprints.setdefault((cond, m["episode_sha256"]), (fp, run))
+        if first[0] != fp:
+            raise ReportError(
+                f"two runs of episode {str(m['episode_sha256'])[:12]} scored against different "
+                "posterior references (reference_rmse_pose_m, reference_mc_pose_m) "
+                f"{first[0]} in '{first[1].path}' and {fp} in '{run.path}': their *_ref_* "
+                "and *_post_* distances are not comparable (another reference run or code); "
+                "report them apart or rerun one against the other's reference")
 
 
 def build_groups(runs: list[Run]) -> list[Group]:
     """Runs by condition, label and episode; two runs of one label, episode and filter seed are
     an error naming both, and so are two runs of one condition whose distances to the posterior
-    reference were measured against different references (particles, seed, runs)."""
+    reference were measured against different references (particles, seed, runs), or two runs
+    of one episode whose reference fingerprints differ (:func:`_fingerprint`)."""
     by_condition: dict = {}
     references: dict = {}
+    fingerprints: dict = {}
     for run, label in zip(runs, labels(runs), strict=True):
         m = run.metrics
         cond = condition_of(m)
@@ -171,7 +195,7 @@ def build_groups(runs: list[Run]) -> list[Group]:
                 raise ReportError(f"two runs of {label} on one episode with filter seed {fs}: "
                                   f"'{other.path}' and '{run.path}'")
         episode_runs.append(run)
-        _check_reference(run, cond, references)
+        _check_reference(run, cond, references, fingerprints)
     groups = sorted(by_condition.values(), key=lambda g: (g.name, str(g.condition)))
     names = defaultdict(int)
     for g in groups:
