@@ -3,6 +3,15 @@ ones: totals per estimator, and whether accuracy or consistency predicts navigat
 
     python -m testbed.app.report.navigation SWEEP_DIR [SWEEP_DIR ...]
 
+Like the other reports, it says on its first line which of the sweeps' jobs (their
+``multirun.yaml``) failed or are missing (:class:`~.runs.JobStatus`), and reads the finished
+runs only. The runs must be of **one condition** (``condition_key``: world, robot, sensor,
+noise, sim, controller, simulator version; :func:`~.tables.condition_of`): the tables pool the
+runs' forests as replicates, and runs of another world or noise would enter the same totals
+and correlations, so runs of several conditions are an error naming them (report each sweep
+apart). A value the tables read that is not a finite number or null is an error naming the
+file and the key.
+
 **Totals** (:func:`totals_table`): per estimator, the runs, the goals reached (truly within the
 success radius when claimed) and claimed out of all goals, the runs with a contact and the time
 in contact, the replans, what planning adds to a run (``planning / (run - planning)``, mean and
@@ -37,7 +46,8 @@ from scipy import stats
 
 from hybridslam.errors import HybridSlamError
 
-from .runs import load_runs
+from .runs import JobStatus, ReportError, Run, check_numbers, job_status, load_runs, not_a_number
+from .tables import condition_of
 
 OUTCOMES = ("goal_share", "collision_events", "contact_time_s", "min_clearance_m",
             "path_length_ratio")
@@ -47,6 +57,38 @@ PREDICTORS = ("rmse_pose_m", "rmse_landmarks_m", "nees_inconsistency")
 # the median of chi-square with d degrees of freedom: a consistent run's median NEES
 CONSISTENT_MEDIAN = {"nees_position_median": float(stats.chi2.median(2)),
                      "nees_pose_median": float(stats.chi2.median(3))}
+#: every value the tables read: each a finite number or null (``goal_errors_m``: a list of them)
+NUMBERS = (*OUTCOMES, "rmse_pose_m", "rmse_landmarks_m", *CONSISTENT_MEDIAN, "goals_total",
+           "goals_reached", "goals_declared", "replans", "planning_wall_s", "total_wall_s")
+
+
+def load_navigation(folders) -> tuple[JobStatus, list[Run]]:
+    """The sweeps' job status and their finished runs, checked (module docstring): every value
+    the tables read a number, and the runs of one condition; else a ReportError."""
+    status = job_status(folders)
+    runs = load_runs(folders, status)  # no run at all is a ReportError naming the folder
+    check_numbers(runs, NUMBERS)
+    for r in runs:
+        errors = r.metrics.get("goal_errors_m")
+        if errors is not None and (not isinstance(errors, list)
+                                   or any(not_a_number(e) for e in errors)):
+            raise ReportError(f"'{r.path}': goal_errors_m = {errors!r:.60} is not a list of "
+                              "numbers")
+    _one_condition(runs)
+    return status, runs
+
+
+def _one_condition(runs) -> None:
+    """A ReportError naming the conditions when ``runs`` hold more than one."""
+    by_condition = defaultdict(list)
+    for r in runs:
+        by_condition[condition_of(r.metrics)].append(r)
+    if len(by_condition) > 1:
+        parts = [f"{cond[:16]} ({rs[0].metrics.get('world')}, {len(rs)} runs, e.g. "
+                 f"'{rs[0].path}')" for cond, rs in sorted(by_condition.items())]
+        raise ReportError(f"the runs hold {len(by_condition)} conditions (condition_key): "
+                          + "; ".join(parts) + ". The navigation tables pool the runs of one "
+                          "condition; report each sweep (condition) apart")
 
 
 def nees_inconsistency(m: dict) -> float:
@@ -76,10 +118,10 @@ def _condition(run) -> str:
     return " ".join(keep) or str(run.metrics.get("episode_key"))
 
 
-def predictor_table(folders) -> list[dict]:
-    """One row per (outcome, predictor): pooled Spearman rho and p, mean within-condition
-    Kendall tau, the conditions where tau > 0 and < 0, and the sign test's p."""
-    runs = load_runs(folders)  # no run at all is a ReportError naming the folder
+def predictor_table(runs) -> list[dict]:
+    """One row per (outcome, predictor) over ``runs`` (:func:`load_navigation`): pooled
+    Spearman rho and p, mean within-condition Kendall tau, the conditions where tau > 0 and
+    < 0, and the sign test's p."""
     by_condition = defaultdict(list)
     for r in runs:
         by_condition[_condition(r)].append(r.metrics)
@@ -109,10 +151,11 @@ def predictor_table(folders) -> list[dict]:
     return rows
 
 
-def totals_table(folders) -> list[dict]:
-    """One row per estimator (variant) of the runs below ``folders`` (module docstring)."""
+def totals_table(runs) -> list[dict]:
+    """One row per estimator (variant) of ``runs`` (:func:`load_navigation`; module
+    docstring)."""
     by_variant = defaultdict(list)
-    for r in load_runs(folders):
+    for r in runs:
         by_variant[r.metrics["variant"]].append(r.metrics)
     rows = []
     for variant, ms in sorted(by_variant.items()):
@@ -154,15 +197,16 @@ PANELS = (("goal_share", "goal share (true, at the claim)"),
           ("rmse_pose_m", "pose RMSE [m]"))
 
 
-def figure(folders, path: Path) -> Path:
-    """Per estimator, each panel's metric (mean with its 95 % Student-t margin over the runs) and
-    the share of runs with a contact as the bar's label: ``path`` (PNG)."""
+def figure(runs, path: Path) -> Path:
+    """Per estimator, each panel's metric (mean with its 95 % Student-t margin over ``runs``,
+    :func:`load_navigation`) and the share of runs with a contact as the bar's label: ``path``
+    (PNG)."""
     from hybridslam.stats import mean_margin
 
     from .figures import _plt
 
     by_variant = defaultdict(list)
-    for r in load_runs(folders):
+    for r in runs:
         by_variant[r.metrics["variant"]].append(r.metrics)
     names = sorted(by_variant)
     plt = _plt()
@@ -213,11 +257,12 @@ def main(argv=None) -> int:
                              "length ratio, pose RMSE) into PNG")
     args = parser.parse_args(argv)
     try:
-        sys.stdout.write("## Totals\n\n" + totals_markdown(totals_table(args.folders))
-                         + "\n## Predictors of navigation\n\n"
-                         + markdown(predictor_table(args.folders)))
+        status, runs = load_navigation(args.folders)
+        sys.stdout.write(status.line(limit=10) + "\n\n## Totals\n\n"
+                         + totals_markdown(totals_table(runs))
+                         + "\n## Predictors of navigation\n\n" + markdown(predictor_table(runs)))
         if args.figure is not None:
-            figure(args.folders, args.figure)
+            figure(runs, args.figure)
     except HybridSlamError as err:
         print(f"navigation report: error: {err}", file=sys.stderr)
         return 2
