@@ -148,3 +148,22 @@ def test_a_metric_some_runs_lack_is_left_out_with_a_note(tmp_path, capsys):
     assert ("fastslam1_rm against fastslam1_eq_rm: rmse_pose_ref_m left out, 1 of their 24 "
             "runs lack it") in out
     assert any("| truth |" in line and "fastslam1_eq_rm" in line for line in out.splitlines())
+
+
+def test_cpu_times_from_different_sweep_folders_are_noted(tmp_path, capsys):
+    # the method and its partners in one sweep: no note; the FastSLAM 1.0 partner moved to
+    # another sweep (another period of a drifting machine): its ratio is noted, the other not
+    runs = _sweep(tmp_path)
+    assert main([str(runs)]) == 0
+    assert "sweep folders" not in capsys.readouterr().out
+    (tmp_path / "later").mkdir()
+    for d in runs.glob("fastslam1_eq_rm-*"):
+        d.rename(tmp_path / "later" / d.name)
+    assert main([str(runs), str(tmp_path / "later")]) == 0
+    notes = [line for line in capsys.readouterr().out.splitlines() if "sweep folders" in line]
+    assert len(notes) == 1 and notes[0].startswith(
+        "- fastslam1_rm against fastslam1_eq_rm: CPU times from 2 sweep folders")
+    assert str(tmp_path / "later") in notes[0] and "within one sweep" in notes[0]
+    assert main([str(runs), str(tmp_path / "later"), "--calibrate"]) == 0
+    assert "- fastslam1_eq_rm for fastslam1_rm: CPU times from 2 sweep folders" in (
+        capsys.readouterr().out)

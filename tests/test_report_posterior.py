@@ -144,3 +144,31 @@ def test_a_range_reaching_past_the_curve_is_marked():
     assert _equivalent_text(p) == "50 (30-80) range extrapolated"
     assert _equivalent_text(dict(p, range_extrapolated=False)) == "50 (30-80)"
     assert _equivalent_text(dict(p, extrapolated=True)) == "50 (30-80) extrapolated"
+
+
+def test_cpu_times_from_other_sweep_folders_than_the_curves_are_noted(tmp_path, capsys):
+    # _sweep writes each curve point and each label into a folder of its own; gathered into
+    # one sweep folder nothing is noted
+    root = _sweep(tmp_path / "runs", others=(("hybrid", 400.0, 900 * 160.0 ** -0.5, range(8)),))
+    sweep = tmp_path / "runs" / "sweep"
+    sweep.mkdir()
+    for job in list(root.glob("*/*-*-*-*")):
+        job.rename(sweep / f"{job.parent.name}-{job.name}")
+    assert not [n for n in _placed(root).notes if "sweep folders" in n]
+    # the hybrid from a later sweep: its worth compares the times of two sweeps
+    later = tmp_path / "runs" / "later"
+    later.mkdir()
+    for job in list(sweep.glob("hybrid-*")):
+        job.rename(later / job.name)
+    assert [n for n in _placed(root).notes if "sweep folders" in n] == [
+        "CPU times from sweep folders the curve's do not come from (a shared machine's speed "
+        f"drifts between sweeps, and worth compares the two's times): hybrid ({later})"]
+    # one curve point from a later sweep too: the curve itself is noted
+    for job in list(sweep.glob("fastslam1-*")):
+        if json.loads((job / "metrics.json").read_text())["particles"] == 1600:
+            job.rename(later / job.name)
+    assert main([str(root)]) == 0
+    out = capsys.readouterr().out
+    assert (f"- the fastslam1 curve: CPU times from 2 sweep folders ({later}, {sweep}); a shared "
+            "machine's speed drifts between sweeps, so only CPU times within one sweep compare"
+            in out)

@@ -16,11 +16,13 @@ reference where the runs have them, and the squared distance to the posterior me
 reference pooled several runs: ``reference_runs``, docs/metrics.md) the table gives the
 method's mean with its 95 % t margin, each partner's, the paired two-sided Wilcoxon p of
 partner against method and the partner's filter CPU time as a multiple of the method's in these
-runs (above 1: the partner got more time than the method, and the row errs in its favour); a
-second table gives what each got: particles, filter CPU time per step, median NEES (median over
-runs of the runs' medians), final surviving ancestors. With ``--target LABEL`` (e.g. the
-smoothing optimum on recorded data) every row also gives the ratio of its truth RMSE mean to
-the target's.
+runs (above 1: the partner got more time than the method, and the row errs in its favour; a
+note under the table says when the two labels' CPU times come from different sweep folders,
+which compare two periods of a machine whose speed drifts: only the ratio within one sweep
+counts); a second table gives what each got: particles, filter CPU time per step, median NEES
+(median over runs of the runs' medians), final surviving ancestors. With ``--target LABEL``
+(e.g. the smoothing optimum on recorded data) every row also gives the ratio of its truth RMSE
+mean to the target's.
 
 With ``--calibrate`` it prints instead, for each partner, the particle count whose filter CPU
 time in *these* runs would have matched its method's: interpolated (:func:`count_at_time`)
@@ -92,10 +94,26 @@ def _cpu(g: Group, label: str, episodes=None) -> float:
                           for r in _runs(g, label, episodes)]))
 
 
+def sweeps(g: Group, labels, episodes=None) -> list[str]:
+    """The sweep folders (:attr:`~.runs.Run.sweep`) of the labels' runs (on ``episodes`` only
+    when given), sorted: where their CPU times were measured."""
+    return sorted({str(r.sweep) for lab in labels for r in _runs(g, lab, episodes)})
+
+
+def mixed_sweeps_note(what: str, folders) -> str | None:
+    """A note when ``what``'s CPU times come from more than one sweep folder, else None."""
+    if len(folders) < 2:
+        return None
+    return (f"{what}: CPU times from {len(folders)} sweep folders ({', '.join(folders)}); a "
+            "shared machine's speed drifts between sweeps, so only CPU times within one "
+            "sweep compare")
+
+
 def comparisons(g: Group, target: str | None = None, notes: list | None = None
                 ) -> tuple[list[dict], list[dict]]:
     """(one row per method, metric and partner; one row per label: what it got). A metric
-    that some of a comparison's runs lack leaves its row out, with a line in ``notes``."""
+    that some of a comparison's runs lack leaves its row out, with a line in ``notes``, and so
+    does a method and partner whose CPU times come from different sweep folders."""
     rows, costs, seen = [], [], []
     tgt = target if target in g.runs else None
     for method in (lab for lab in g.order if lab in SHORT):
@@ -103,6 +121,10 @@ def comparisons(g: Group, target: str | None = None, notes: list | None = None
         for partner in pair.values():
             # accuracy and time on the episodes both ran, so that one ratio fits one row
             episodes = sorted(set(g.runs[method]) & set(g.runs[partner]))
+            note = mixed_sweeps_note(f"{method} against {partner}",
+                                     sweeps(g, (method, partner), episodes))
+            if note and notes is not None:
+                notes.append(note)
             for metric, name in METRICS.items():
                 runs = [r for lab in (method, partner) for r in _runs(g, lab, episodes)]
                 lacking = sum(not math.isfinite(_value(r, metric)) for r in runs)
@@ -181,7 +203,7 @@ def calibration(g: Group) -> list[dict]:
                          "particles": _median(_runs(g, partner), "particles"),
                          "cpu_ratio": _cpu(g, partner) / target,
                          "suggested": max(1, int(round(m_new))), "inside": inside,
-                         "points": len(counts)})
+                         "points": len(counts), "sweeps": sweeps(g, [method, *labels])})
     return rows
 
 
@@ -197,7 +219,9 @@ def calibration_markdown(groups) -> str:
             note = "" if r["inside"] else " (extrapolated)"
             lines.append(f"| {r['partner']} | {r['method']} | {r['particles']:.0f} | "
                          f"{r['cpu_ratio']:.2f} | {r['suggested']}{note} | {r['points']} |")
-        lines.append("")
+        notes = [n for r in rows if (n := mixed_sweeps_note(
+            f"{r['partner']} for {r['method']}", r["sweeps"]))]
+        lines += ["", *(f"- {n}" for n in notes), *([""] if notes else [])]
     if not lines:
         return "no method with an equal-compute partner in these runs\n"
     lines.append("Timing only: log M interpolated against log filter CPU time between these "

@@ -28,7 +28,10 @@ The curve's labels are those whose label without the particle count (:func:`curv
 ``fastslam1``, while ``fastslam1 particles=300 resample_threshold=0.5`` makes a curve of its
 own. Runs are grouped and paired as in ``hybridslam-report`` (:mod:`.tables`). Curve points
 with msd <= 0, a curve that does not fall with CPU time, and labels lacking the metric or the
-CPU time on some runs are left out with a note under the table. With ``--out`` a figure for
+CPU time on some runs are left out with a note under the table; a note also says when the
+curve's CPU times come from more than one sweep folder, or a label's from a folder the curve's
+do not (a shared machine's speed drifts between sweeps: only times within one sweep compare,
+and ``worth`` is a ratio of times). With ``--out`` a figure for
 each group with a curve, ``posterior_<group>.png``: rms against CPU time, the curve, its fit,
 the other labels and one reference run's own error (the floor a single reference puts under
 every distance to it).
@@ -49,6 +52,7 @@ from scipy.stats import bootstrap
 from hybridslam.errors import HybridSlamError
 from hybridslam.stats import mean_margin
 
+from .equal_compute import mixed_sweeps_note, sweeps
 from .tables import Group, _per_episode, _value, load_groups
 
 __all__ = ["Placement", "curve_fit", "curve_key", "main", "placements"]
@@ -159,7 +163,22 @@ def placements(g: Group, curve: str) -> Placement:
         kept = [q for q in _curve_points(g, curve, episodes, [])
                 if q["label"] in {p["label"] for p in points}]
         out.placed.append(_place(g, lab, episodes, kept, (lo, hi)))
+    out.notes += _sweep_notes(g, curve, [p["label"] for p in points], shared, out.placed)
     return out
+
+
+def _sweep_notes(g: Group, curve: str, members, shared, placed) -> list[str]:
+    """Notes on CPU times from different sweep folders: the curve's points among themselves,
+    and each placed label against the curve (its worth is a ratio of the two's times)."""
+    own = sweeps(g, members, shared)
+    notes = [n for n in [mixed_sweeps_note(f"the {curve} curve", own)] if n]
+    apart = [f"{p['label']} ({', '.join(other)})" for p in placed
+             if (other := [f for f in sweeps(g, [p["label"]], shared) if f not in own])]
+    if apart:
+        notes.append("CPU times from sweep folders the curve's do not come from (a shared "
+                     "machine's speed drifts between sweeps, and worth compares the two's "
+                     "times): " + "; ".join(apart))
+    return notes
 
 
 def _place(g: Group, lab: str, episodes, points, cpu_range) -> dict:
