@@ -191,3 +191,28 @@ def test_a_job_that_failed_after_writing_its_metrics_is_failed_not_data(base_swe
     out = report(copy, "--no-figures", "--out", str(tmp_path / "r2"))
     first = out.stdout.splitlines()[0]
     assert "1 run(s) left out of the means" in first and "4 failed" in first, first
+
+
+@pytest.mark.sim
+def test_every_run_records_the_code_that_made_it(base_sweep):
+    # the filters' source digest (the reference cache's key) and the checkout's commit, so
+    # that a report can tell two sweeps' code apart
+    from testbed.app.evidence import git_provenance
+    from testbed.app.reference import filter_code_version
+
+    tmp, _ = base_sweep
+    expected = {"filter_code_version": filter_code_version(), **git_provenance()}
+    assert all({k: m[k] for k in expected} == expected for m in _metrics(tmp / "base"))
+
+
+def test_git_provenance_is_none_outside_a_work_tree_top(tmp_path):
+    from testbed.app.evidence import git_provenance
+
+    none = {"git_commit": None, "git_dirty": None}
+    assert git_provenance(tmp_path) == none
+    # inside a work tree but not at its top (an installed package in someone's repository)
+    assert git_provenance(ROOT / "testbed") == none
+    if (ROOT / ".git").exists():
+        head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"],
+                              capture_output=True, text=True, check=True).stdout.strip()
+        assert git_provenance(ROOT)["git_commit"] == head

@@ -13,16 +13,18 @@ The app's options of this layer (``conf/config.yaml``)::
 :func:`identity_metrics` gives the keys every ``metrics.json`` carries for the report:
 ``episode_sha256`` (the data the filter saw), ``episode_key`` (the config that made it; None
 for a recorded dataset or a replayed file that does not record one), ``condition_key`` (the
-same without the seed), ``filter_seed`` and ``cache``. A replayed or cached run also records
-``filter_cpu_us_per_step`` (:func:`cpu_us_per_step`). :func:`write_nees_csv` writes
-``nees.csv``, the pose and position NEES at every ``stride``-th step (at most
-:data:`NEES_ROWS` rows), for the report's NEES-over-time figure and its share of steps in
-the chi-square band.
+same without the seed), ``filter_seed`` and ``cache``; :func:`provenance` the code that made
+the run (``filter_code_version``, ``git_commit``, ``git_dirty``). A replayed or cached run
+also records ``filter_cpu_us_per_step`` (:func:`cpu_us_per_step`). :func:`write_nees_csv`
+writes ``nees.csv``, the pose and position NEES at every ``stride``-th step (at most
+:data:`NEES_ROWS` rows), for the report's NEES-over-time figure and its share of steps in the
+chi-square band.
 """
 
 from __future__ import annotations
 
 import math
+import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -34,7 +36,8 @@ from hybridslam.metrics import pose_nees, position_nees
 
 from . import outputs
 
-__all__ = ["NEES_ROWS", "EvidenceOptions", "identity_metrics", "options", "write_nees_csv"]
+__all__ = ["NEES_ROWS", "EvidenceOptions", "git_provenance", "identity_metrics", "options",
+           "provenance", "write_nees_csv"]
 
 NEES_ROWS = 1000
 
@@ -84,6 +87,43 @@ def identity_metrics(episode, keys: tuple[str | None, str | None], opts: Evidenc
         "filter_seed": int(opts.filter_seed),
         "cache": cache_status,
     }
+
+
+def provenance() -> dict:
+    """What code made a run, so that a report can tell two sweeps' code apart:
+    ``filter_code_version``, the digest of the filters' source that keys the posterior
+    reference's cache (:func:`testbed.app.reference.filter_code_version`), and the git commit
+    of the checkout the testbed runs from (:func:`git_provenance`)."""
+    from .reference import filter_code_version
+
+    return {"filter_code_version": filter_code_version(), **git_provenance()}
+
+
+#: the checkout the testbed runs from, when it is one (testbed/app/evidence.py -> the root)
+SOURCE_ROOT = Path(__file__).resolve().parents[2]
+
+
+def git_provenance(root: Path = SOURCE_ROOT) -> dict:
+    """``git_commit`` (HEAD) and ``git_dirty`` (tracked files edited since) of the git work
+    tree whose top is ``root``; both None where ``root`` is no work tree's top (an installed
+    package, which a surrounding repository must not be taken for), git is missing or fails:
+    provenance never fails a run."""
+    top = _git(root, "rev-parse", "--show-toplevel")
+    commit = _git(root, "rev-parse", "HEAD")
+    if top is None or commit is None or Path(top).resolve() != Path(root).resolve():
+        return {"git_commit": None, "git_dirty": None}
+    changes = _git(root, "status", "--porcelain", "--untracked-files=no")
+    return {"git_commit": commit, "git_dirty": None if changes is None else bool(changes)}
+
+
+def _git(root: Path, *args: str) -> str | None:
+    """``git -C root ARGS``' output, stripped, or None where it cannot be had."""
+    try:
+        proc = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True,
+                              timeout=10, check=False)
+    except (OSError, subprocess.SubprocessError):
+        return None
+    return proc.stdout.strip() if proc.returncode == 0 else None
 
 
 def cpu_us_per_step(cpu0: float, episode) -> float:

@@ -224,6 +224,7 @@ def _run(s: Settings, ev, out: Path, folder: RunFolder, t_start: float) -> dict:
     metrics.update(evaluate(result, episode))
     metrics["seed"] = s.seed  # evaluate() reports the filter's seed
     metrics.update(evidence.identity_metrics(episode, src.keys, ev, cache_info.status))
+    metrics.update(evidence.provenance())  # the code that made it, for the reports
     metrics.update(posterior_reference.reference_metrics(episode, result, nominal, ev,
                                                          metrics["mode"]))
     metrics.update(filter_cpu)

@@ -46,7 +46,8 @@ VOLATILE = ("wall_s", "_us_per_step", "episode")
 
 #: provenance of a run (testbed/app/evidence.py), not a result of the method; episode_sha256 is
 #: checked against the episode file's digest instead
-PROVENANCE = ("episode_sha256", "episode_key", "condition_key", "filter_seed", "cache")
+PROVENANCE = ("episode_sha256", "episode_key", "condition_key", "filter_seed", "cache",
+              "filter_code_version", "git_commit", "git_dirty")
 
 
 def _volatile(key: str) -> bool:
