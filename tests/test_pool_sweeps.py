@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 from test_report import _write
 
-from testbed.app.report.runs import load_runs
+from testbed.app.report.runs import job_status, load_runs
 from testbed.app.report.tables import build_groups
 
 SPEC = importlib.util.spec_from_file_location(
@@ -49,4 +49,58 @@ def test_a_rerun_on_other_episodes_or_references_is_refused(tmp_path, key, value
     with pytest.raises(SystemExit, match=f"seed 1: its {why} is not the old one"):
         pool_sweeps.pool([tmp_path / "old"], [tmp_path / "new"], {"hybrid"},
                          tmp_path / "pooled")
+    assert not (tmp_path / "pooled").exists()
+
+
+def _as_sweeps(tmp_path):
+    """_study's folders as Hydra sweeps: a multirun.yaml each, and each job's overrides."""
+    for name, variants in (("old", "fastslam1,hybrid"), ("new", "hybrid")):
+        (tmp_path / name / "multirun.yaml").write_text(
+            "hydra:\n  overrides:\n    task: []\n  sweeper:\n    params:\n"
+            f"      variant: {variants}\n      seed: 0,1,2\n")
+        for mj in (tmp_path / name).glob("*/metrics.json"):
+            m = json.loads(mj.read_text())
+            (mj.parent / ".hydra").mkdir()
+            (mj.parent / ".hydra" / "overrides.yaml").write_text(
+                f"- variant={m['variant']}\n- seed={m['seed']}\n")
+
+
+def test_the_pooled_folder_lists_its_jobs_so_its_report_checks_them(tmp_path):
+    # the pooled report used to say UNCHECKED: no multirun.yaml was copied
+    _study(tmp_path)
+    _as_sweeps(tmp_path)
+    line = pool_sweeps.pool([tmp_path / "old"], [tmp_path / "new"], {"hybrid"},
+                            tmp_path / "pooled")
+    assert line.endswith("all 6 pooled jobs listed by the sweeps' multirun.yaml)")
+    status = job_status([tmp_path / "pooled"])
+    assert status.expected == 6 and status.complete and not status.unchecked
+    # the old sweep's copy lists its fastslam1 jobs only: the replaced ones are not pooled
+    assert "variant: fastslam1\n" in (tmp_path / "pooled" / "old" / "multirun.yaml").read_text()
+    # without multirun.yaml (test_the_rerun_replaces_the_old_runs_of_its_variant) it says so
+    (tmp_path / "new" / "multirun.yaml").unlink()
+    line = pool_sweeps.pool([tmp_path / "old"], [tmp_path / "new"], {"hybrid"},
+                            tmp_path / "pooled2")
+    assert line.endswith("jobs unchecked: a sweep has no multirun.yaml)")
+    assert not list((tmp_path / "pooled2").rglob("multirun.yaml"))
+
+
+@pytest.mark.parametrize("sweep, variant, refused", [("new", "hybrid", True),
+                                                     ("old", "fastslam1", True),
+                                                     ("old", "hybrid", False)])
+def test_a_sweep_with_a_failed_job_is_refused_before_anything_is_copied(tmp_path, sweep,
+                                                                         variant, refused):
+    # a failed job of a pooled sweep silently changed the pooled mean; an old job of a
+    # replaced variant does not matter, its runs are not pooled
+    _study(tmp_path)
+    _as_sweeps(tmp_path)
+    job = next((tmp_path / sweep).glob(f"{variant}-1-*"))
+    (job / "metrics.json").unlink()
+    (job / "run_status.json").write_text('{"status": "failed", "error": "killed"}')
+    args = ([tmp_path / "old"], [tmp_path / "new"], {"hybrid"}, tmp_path / "pooled")
+    if not refused:
+        assert "all 6 pooled jobs" in pool_sweeps.pool(*args)
+        return
+    with pytest.raises(SystemExit, match=rf"'{tmp_path / sweep}': jobs: INCOMPLETE: 1 of \d "
+                       rf"jobs failed or missing: #\d failed \(variant={variant} seed=1\)"):
+        pool_sweeps.pool(*args)
     assert not (tmp_path / "pooled").exists()
