@@ -431,3 +431,30 @@ def test_runs_of_one_episode_scored_against_different_references_are_refused(tmp
     with pytest.raises(ReportError, match=r"two runs of episode c1-episode-1 scored against "
                        r"different posterior references .*pso_fastslam"):
         build_groups(load_runs([tmp_path / "runs"]))
+
+
+def test_the_documented_main_table_commands_work(tmp_path):
+    # docs/results.md, "How the tables are made": the comparison and equal_compute presets
+    # both run fastslam1 and fastslam2 on seeds 100-129 with filter seed 0, so one report of
+    # both sweeps is two runs of one label, episode and filter seed: an error
+    import shlex
+    from pathlib import Path
+
+    from testbed.app.report import equal_compute
+
+    text = (Path(__file__).resolve().parents[1] / "docs" / "results.md").read_text()
+    start = text.index("    hybridslam-run -m +experiment=equal_compute hydra/launcher=joblib\n")
+    block = text[start:text.index("\n\n", start)].splitlines()[1:]
+    assert block and all(line.startswith("    ") for line in block)
+    for preset in ("comparison", "equal_compute"):
+        for seed in range(100, 103):
+            for variant in ("fastslam1", "fastslam2"):
+                _write(tmp_path / "multirun" / preset / "DATE" / "TIME", variant, seed,
+                       1.0 + seed % 7, filter_seed=0)
+    for line in block:
+        argv = shlex.split(line.split("#")[0].replace("multirun/", f"{tmp_path}/multirun/"))
+        if argv[0] == "hybridslam-report":
+            assert main([*argv[1:], "--no-figures"]) == 0, line
+        else:
+            assert argv[:3] == ["python", "-m", "testbed.app.report.equal_compute"], line
+            assert equal_compute.main(argv[3:]) == 0, line
