@@ -53,3 +53,15 @@ def test_landmarks_below_the_scanner_are_refused_before_the_simulation():
                                    "sensor.mount_height=0.3")).sensor.mount_height == 0.3
     # the kinematic engine has no rays: its landmarks may be any height
     build_settings(_compose("world=simple", "world.landmark_height=0.5", "sim.engine=kinematic"))
+
+
+@pytest.mark.parametrize("choice", ["variant=ekf_slam_schema", "variant=particle_filter_schema",
+                                    "dataset=mrclam_schema"])
+def test_a_schema_is_no_choice(choice):
+    # Hydra offers the schemas among the group's options; a schema alone composed defaults
+    # (variant=ekf_slam_schema ran FastSLAM 1.0 labelled fastslam1)
+    overrides = ["world=simple", choice]
+    group = choice.split("=")[0]
+    with pytest.raises(ConfigError, match=rf"{choice} names a schema .*conf/{group}/"):
+        build_settings(_compose(*overrides), overrides)
+    build_settings(_compose("world=simple", "variant=ekf_slam"), ["variant=ekf_slam"])

@@ -295,7 +295,27 @@ def build_settings(cfg, overrides: Iterable[str] = ()) -> Settings:
         raise ConfigError(f"{key} is required and has no value; set {key}=...") from err
 
 
+#: config groups whose ``NAME_schema`` entries (register_schemas) are the types that the
+#: group's yaml files build on, not options to choose
+SCHEMA_GROUPS = ("variant", "dataset", "task")
+
+
+def refuse_schema_choices(overrides) -> None:
+    """A ConfigError for ``variant=particle_filter_schema`` and the like: Hydra lists the
+    schemas among the group's options, and choosing one composed its defaults silently (a
+    ``variant=ekf_slam_schema`` run was FastSLAM 1.0 labelled fastslam1)."""
+    for arg in overrides:
+        key, sep, value = str(arg).partition("=")
+        group = key.lstrip("+~").split("@")[0]
+        if sep and group in SCHEMA_GROUPS and any(v.strip().endswith("_schema")
+                                                   for v in value.split(",")):
+            raise ConfigError(
+                f"{group}={value} names a schema (the types {group} files build on), not a "
+                f"{group}; choose a file of conf/{group}/ (hybridslam-run --help lists them)")
+
+
 def _build_settings(cfg, overrides: list) -> Settings:
+    refuse_schema_choices(overrides)
     seed = check_int("config", "seed", cfg.seed, lo=0)
     robot = from_mapping(RobotConfig, _plain(cfg.robot))
     episode = None if cfg.episode in (None, "") else Path(str(cfg.episode)).expanduser()
