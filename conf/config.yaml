@@ -39,6 +39,10 @@ defaults:
 #             (reference_mc_pose_m) and the distances with it removed (rmse_pose_post_m)
 
 hydra:
+  callbacks:
+    # refuse a sweep into a finished sweep's folder before Hydra rewrites its record
+    sweep_guard:
+      _target_: testbed.app.sweep_guard.SweepGuard
   run:
     # microseconds, so that two runs started in the same second never share a directory
     dir: outputs/${now:%Y-%m-%d}/${now:%H-%M-%S-%f}

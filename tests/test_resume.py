@@ -96,3 +96,20 @@ def test_a_sweep_resumed_in_another_order_is_refused_and_its_runs_kept(tmp_path)
     assert {n: (sweep / n / "metrics.json").read_bytes() for n in ("0", "1")} == runs
     status = job_status([sweep])
     assert status.expected == 2 and status.complete
+
+
+def test_a_sweep_into_a_finished_sweeps_folder_is_refused_before_hydra_writes(tmp_path):
+    sweep = tmp_path / "sweep"
+    base = [sys.executable, "-m", "testbed.app.run", "-m", "world=simple", "plots=false",
+            "progress=false", f"hydra.sweep.dir={sweep}"]
+    first = subprocess.run([*base, "variant=dead_reckoning", "seed=0"], cwd=tmp_path,
+                           env=_env(), capture_output=True, text=True, timeout=300)
+    assert first.returncode == 0, first.stderr
+    record = {p: p.read_bytes() for p in sweep.rglob("*") if p.is_file()}
+    proc = subprocess.run([*base, "variant=fastslam2", "seed=5,6"], cwd=tmp_path, env=_env(),
+                          capture_output=True, text=True, timeout=300)
+    _one_error_line(proc, "holds a sweep's runs already")
+    # Hydra's multirun.yaml and job 0's .hydra files used to be rewritten before the refusal
+    assert {p: p.read_bytes() for p in sweep.rglob("*") if p.is_file()} == record
+    status = job_status([sweep])
+    assert status.expected == 1 and status.complete
