@@ -60,6 +60,16 @@ def test_each_method_meets_its_partners_on_shared_episodes(tmp_path, capsys):
     assert "| 4.5 |" in cost  # median of the runs' NEES medians (4 and 5)
 
 
+def test_a_target_no_run_has_is_exit_2_and_one_runs_have_is_listed_once(tmp_path, capsys):
+    runs = _sweep(tmp_path)
+    assert main([str(runs), "--target", "smoothng"]) == 2
+    err = capsys.readouterr().err
+    assert "--target 'smoothng' is no label" in err and "smoothing" in err
+    assert main([str(runs), "--target", "fastslam1_eq_rm"]) == 0  # a partner as the target
+    out = capsys.readouterr().out
+    assert sum(line.startswith("| fastslam1_eq_rm |") for line in out.splitlines()) == 1
+
+
 def test_without_partners_it_says_so(tmp_path, capsys):
     for seed in range(3):
         _write(tmp_path / "runs", "fastslam1", seed, 1.0 + seed)

@@ -147,7 +147,7 @@ def comparisons(g: Group, target: str | None = None, notes: list | None = None
         return float(np.mean([_value(r, "rmse_pose_m") for r in _runs(g, lab)]))
 
     base = [lab for lab in g.order if lab not in seen and lab in ("fastslam1", "fastslam2")]
-    for lab in ([tgt] if tgt else []) + base + seen:
+    for lab in dict.fromkeys(([tgt] if tgt else []) + base + seen):  # the target once
         runs = _runs(g, lab)
         costs.append({"group": g.name, "label": lab, "runs": len(runs),
                       "particles": _median(runs, "particles"),
@@ -276,6 +276,10 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         status, groups = load_groups(args.folders)
+        if args.target is not None and not any(args.target in g.runs for g in groups):
+            labels = sorted({lab for g in groups for lab in g.order})
+            raise ReportError(f"--target {args.target!r} is no label of these runs; their "
+                              f"labels: {', '.join(labels)}")
         print(status.line(limit=10) + "\n")
         print(calibration_markdown(groups) if args.calibrate else markdown(groups, args.target))
     except HybridSlamError as e:
