@@ -17,7 +17,10 @@ too instead of saying UNCHECKED; where a sweep has none, none is copied and the 
 says UNCHECKED. A failed check is an error and writes nothing usable::
 
     python benchmarks/pool_sweeps.py --old OLD_SWEEP ... --new NEW_SWEEP ... \
-        --replace ga_pso_fastslam_rm --out pooled/
+        --replace ga_pso_fastslam_rm [--add fastslam1 ...] --out pooled/
+
+(``--add``: new runs that join a variant's old ones, e.g. more filter seeds, instead of
+replacing them; a run the pool holds already is refused.)
     python -m testbed.app.report.posterior pooled/
 
 (The canonical regeneration stays the whole study rerun at one commit.)
@@ -120,14 +123,25 @@ def _copy(job: Path, dest: Path, condition: str | None = None) -> dict:
     return m
 
 
-def pool(old, new, replace, out: Path) -> str:
-    """Copy as the module docstring says; returns a one-line summary."""
+def _run_key(m: dict) -> tuple:
+    """What makes two runs the same run for the reports: variant, particles, episode, filter
+    seed."""
+    return m["variant"], m.get("particles"), m["seed"], m.get("filter_seed")
+
+
+def pool(old, new, replace, out: Path, add=frozenset()) -> str:
+    """Copy as the module docstring says; returns a one-line summary. ``add``: variants whose
+    new runs join the old runs of the variant instead of replacing them (more filter seeds or
+    particle counts); one that repeats a kept run is refused."""
     if out.exists():
         raise SystemExit(f"pool_sweeps: '{out}' exists; give a new --out")
     # every job checked before anything is copied
     listed = [_check_jobs(Path(sweep), replace) for sweep in old]
     listed += [_check_jobs(Path(sweep)) for sweep in new]
-    episodes, own_error, conditions, n_old = {}, {}, set(), 0
+    if set(replace) & set(add):
+        raise SystemExit(f"pool_sweeps: {sorted(set(replace) & set(add))} both replaced and "
+                         "added")
+    episodes, own_error, conditions, n_old, kept = {}, {}, set(), 0, set()
     for sweep in map(Path, old):
         for mj in sorted(sweep.glob("*/metrics.json")):
             m = json.loads(mj.read_text())
@@ -137,6 +151,7 @@ def pool(old, new, replace, out: Path) -> str:
             if m["variant"] in replace:
                 continue
             _copy(mj.parent, out / sweep.name / mj.parent.name)
+            kept.add(_run_key(m))
             n_old += 1
     if len(conditions) != 1:
         shutil.rmtree(out, ignore_errors=True)
@@ -148,8 +163,11 @@ def pool(old, new, replace, out: Path) -> str:
         for mj in sorted(sweep.glob("*/metrics.json")):
             m = json.loads(mj.read_text())
             why = None
-            if m["variant"] not in replace:
-                why = f"variant {m['variant']} is not a --replace variant"
+            if m["variant"] not in replace | set(add):
+                why = f"variant {m['variant']} is neither a --replace nor an --add variant"
+            elif _run_key(m) in kept:
+                why = (f"it repeats a pooled run ({m['variant']}, {m.get('particles')} "
+                       f"particles, seed {m['seed']}, filter seed {m.get('filter_seed')})")
             elif episodes.get(m["seed"]) != m["episode_sha256"]:
                 why = f"seed {m['seed']}: its episode is not the old one"
             elif m.get("reference_mc_pose_m") != own_error.get(m["seed"]):
@@ -158,6 +176,7 @@ def pool(old, new, replace, out: Path) -> str:
                 shutil.rmtree(out, ignore_errors=True)
                 raise SystemExit(f"pool_sweeps: {mj}: {why}")
             _copy(mj.parent, out / f"new-{sweep.name}" / mj.parent.name, condition)
+            kept.add(_run_key(m))
             n_new += 1
     jobs = _copy_multiruns(old, new, replace, out) if all(listed) else (
         "jobs unchecked: a sweep has no multirun.yaml")
@@ -191,10 +210,16 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--old", nargs="+", required=True, metavar="SWEEP_DIR")
     parser.add_argument("--new", nargs="+", required=True, metavar="SWEEP_DIR")
-    parser.add_argument("--replace", nargs="+", required=True, metavar="VARIANT")
+    parser.add_argument("--replace", nargs="+", default=[], metavar="VARIANT",
+                        help="variants whose old runs the new ones replace")
+    parser.add_argument("--add", nargs="+", default=[], metavar="VARIANT",
+                        help="variants whose new runs join their old ones (other filter "
+                        "seeds or particle counts)")
     parser.add_argument("--out", type=Path, required=True)
     args = parser.parse_args(argv)
-    print(pool(args.old, args.new, set(args.replace), args.out))
+    if not args.replace and not args.add:
+        parser.error("give --replace or --add (or both)")
+    print(pool(args.old, args.new, set(args.replace), args.out, set(args.add)))
     return 0
 
 

@@ -104,3 +104,25 @@ def test_a_sweep_with_a_failed_job_is_refused_before_anything_is_copied(tmp_path
                        rf"jobs failed or missing: #\d failed \(variant={variant} seed=1\)"):
         pool_sweeps.pool(*args)
     assert not (tmp_path / "pooled").exists()
+
+
+def test_added_runs_join_the_old_ones_and_a_repeat_is_refused(tmp_path):
+    _study(tmp_path)
+    for seed in range(3):  # FastSLAM 1.0 on another filter seed of the same episodes
+        _write(tmp_path / "more", "fastslam1", seed, 9.0, filter_seed=7, condition="c2",
+               episode=f"c1-episode-{seed}", reference_mc_pose_m=0.5 + seed)
+    line = pool_sweeps.pool([tmp_path / "old"], [tmp_path / "new", tmp_path / "more"],
+                            {"hybrid"}, tmp_path / "pooled", add={"fastslam1"})
+    assert line.startswith("pooled 3 old and 6 new runs")
+    (g,) = build_groups(load_runs([tmp_path / "pooled"]))
+    assert sorted(len(rs) for rs in g.runs["fastslam1"].values()) == [2, 2, 2]
+    # a new run of a kept run's variant, episode and filter seed: refused, nothing kept
+    _write(tmp_path / "again", "fastslam1", 1, 9.0, filter_seed=1, condition="c2",
+           episode="c1-episode-1", reference_mc_pose_m=1.5)
+    with pytest.raises(SystemExit, match="repeats a pooled run"):
+        pool_sweeps.pool([tmp_path / "old"], [tmp_path / "again"], {"hybrid"},
+                         tmp_path / "pooled2", add={"fastslam1"})
+    assert not (tmp_path / "pooled2").exists()
+    with pytest.raises(SystemExit, match="neither a --replace nor an --add"):
+        pool_sweeps.pool([tmp_path / "old"], [tmp_path / "more"], {"hybrid"},
+                         tmp_path / "pooled3")

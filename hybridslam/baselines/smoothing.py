@@ -12,16 +12,19 @@ The factor graph, on the same episode and noise the filters see:
   relative pose of the integrated odometry (the filters' noise-free motion model) and whose
   covariance is the linearised motion covariance accumulated over the steps between them
   (:func:`~hybridslam.baselines.dead_reckoning.motion_covariance_path`), rotated into the body
-  frame of the later keyframe (gtsam's tangent space), with a floor of ``1e-6`` per axis
-  (1 mm, 1 mrad): the ``[v, omega]`` noise gives no lateral spread over a straight or stationary
-  interval, and without the floor gtsam's Marginals find Victoria Park indeterminate;
+  frame of the later keyframe (gtsam's tangent space), plus ``1e-6`` m^2 on the lateral axis
+  (1 mm): the ``[v, omega]`` noise gives no lateral spread over a straight or stationary
+  interval, and without it gtsam's Marginals find Victoria Park indeterminate. The forward
+  and heading axes get only ``1e-12`` (a zero-length interval has no spread at all); until
+  2026-12-22 all three axes got ``1e-6``, more than the filters' model where the motion noise
+  is small (Victoria Park's path moved by 0.11 m RMS, MRCLAM's by at most 5 mm);
 * **observations**: a ``BearingRangeFactor2D`` per observation, covariance ``observation_cov``.
 
 Solvers: ``incremental`` (the default) runs ISAM2 over the keyframes in time order, each new
 keyframe seeded from its predecessor's estimate and each new landmark from its first sighting,
 then polishes with batch Levenberg-Marquardt; ``batch`` starts Levenberg-Marquardt from dead
 reckoning, which on long runs with large loops (Victoria Park) stops in a poor local minimum
-(2 x error / dof about 400 after 100 iterations, against 0.6 incremental). The optimum is a
+(2 x error / dof about 400 after 100 iterations, against 0.67 incremental). The optimum is a
 MAP estimate of the whole path and map (no filter approximations, but the same models and
 assumed noise), so it is the reference the filters' maps are compared with where no ground
 truth exists.
@@ -56,7 +59,10 @@ from .common import (
 from .dead_reckoning import dead_reckoning, motion_covariance_path
 
 INSTALL_HINT = "pip install hybridslam[smoothing]  (or: pip install gtsam)"
-_FLOOR = 1e-6 * np.eye(3)
+# [m^2, m^2, rad^2] added to every between-factor covariance in the later keyframe's frame:
+# the lateral axis is the one the [v, omega] noise leaves singular; the others only need to
+# stay positive where an interval has no duration
+_FLOOR = np.diag([1e-12, 1e-6, 1e-12])
 _PRIOR_SIGMA = 1e-4  # [m, m, rad] the prior's floor (gtsam needs a positive sigma)
 
 
