@@ -57,7 +57,7 @@ from __future__ import annotations
 
 import json
 import os
-import zipfile
+import struct
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields
 
@@ -384,6 +384,7 @@ def save_episode(ep: Episode, path: str | os.PathLike) -> None:
 
 
 _ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
+_EOCD_SIZE = 22  # bytes of the zip end-of-central-directory record, without its comment
 
 
 def _sniff(path: str) -> None:
@@ -405,6 +406,29 @@ def _sniff(path: str) -> None:
         kind = "a text file" if _is_text(head) else "not a zip archive"
         raise EpisodeError(f"episode file '{path}' is {kind}, not an .npz archive "
                            f"(starts with {head[:16]!r})")
+
+
+def _check_member_count(path: str, found: int) -> None:
+    """Refuse an archive whose central directory lists fewer members than its end record counts.
+
+    Python's zipfile stops reading the central directory where its recorded size ends, so one
+    damaged length field there drops the members after it without an error: optional fields
+    (``truth_pose``, ``landmarks``, ``meta_json``) would vanish from the episode. Each member's
+    bytes are guarded by its CRC-32, but a missing member has none to check."""
+    with open(path, "rb") as fh:
+        fh.seek(0, os.SEEK_END)
+        size = fh.tell()
+        fh.seek(max(0, size - _EOCD_SIZE - 0xFFFF))
+        tail = fh.read()
+    at = tail.rfind(b"PK\x05\x06")
+    if at < 0 or len(tail) - at < _EOCD_SIZE:
+        return  # zipfile found a directory, so this cannot happen; let it be the judge
+    total = struct.unpack("<H", tail[at + 10:at + 12])[0]
+    if total == 0xFFFF:
+        return  # a Zip64 archive keeps the count elsewhere; save_episode never writes one
+    if found != total:
+        raise EpisodeError(f"episode file '{path}' is damaged: its zip directory lists {found} "
+                           f"of the {total} members it counts")
 
 
 def _is_text(head: bytes) -> bool:
@@ -433,11 +457,22 @@ def load_episode(path: str | os.PathLike, *, invalid_readings: str = "error") ->
             # a single .npy array loads as an ndarray, which has no fields
             raise EpisodeError(f"episode file '{path}' holds one array, not an .npz archive")
         with data:
+            _check_member_count(path, len(data.zip.infolist()))
             contents = {name: data[name] for name in data.files}
+    except EpisodeError:
+        raise
     except FileNotFoundError as err:
         raise EpisodeError(f"episode file '{path}' does not exist") from err
-    except (zipfile.BadZipFile, OSError, ValueError, EOFError) as err:
-        raise EpisodeError(f"episode file '{path}' is not a readable .npz archive: {err}") from err
+    except Exception as err:
+        # Damaged bytes surface as whatever the layer they hit raises: zipfile.BadZipFile (a bad
+        # CRC-32), zlib.error, EOFError, NotImplementedError or RuntimeError (a flipped version or
+        # flag field), tokenize.TokenError or ValueError (a damaged .npy header), OSError... Every
+        # one of them means the same thing here, and none is a bug of the caller's.
+        kind = type(err)
+        kind = kind.__qualname__ if kind.__module__ == "builtins" else \
+            f"{kind.__module__}.{kind.__qualname__}"
+        raise EpisodeError(f"episode file '{path}' is not a readable .npz archive (damaged?): "
+                           f"{kind}: {err}") from err
     missing = [name for name in _REQUIRED if name not in contents]
     if missing:
         raise EpisodeError(f"episode file '{path}' lacks required field(s) {', '.join(missing)}")

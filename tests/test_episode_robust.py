@@ -4,6 +4,9 @@ names the field and, for files, the file."""
 from __future__ import annotations
 
 import json
+import struct
+import zipfile
+from dataclasses import fields
 
 import numpy as np
 import pytest
@@ -159,3 +162,85 @@ def test_a_valid_file_still_round_trips(tmp_path):
     back = load_episode(tmp_path / "ok.npz")
     assert back.meta == ep.meta
     np.testing.assert_array_equal(back.obs_range, ep.obs_range)
+
+
+def _saved(tmp_path):
+    """A valid episode file and its bytes."""
+    path = tmp_path / "ep.npz"
+    save_episode(_episode(meta={"seed": 1}), path)
+    return path, path.read_bytes()
+
+
+def _write_damaged(tmp_path, raw, offset, name="damaged.npz"):
+    damaged = bytearray(raw)
+    damaged[offset] ^= 0xFF
+    path = tmp_path / name
+    path.write_bytes(bytes(damaged))
+    return path
+
+
+def _central_entry(raw, member):
+    """Offset of ``member``'s central-directory entry in the zip bytes ``raw``."""
+    end = raw.rfind(b"PK\x05\x06")
+    at = struct.unpack("<I", raw[end + 16:end + 20])[0]
+    while raw[at:at + 4] == b"PK\x01\x02":
+        n, m, k = struct.unpack("<HHH", raw[at + 28:at + 34])
+        if raw[at + 46:at + 46 + n].decode() == member:
+            return at
+        at += 46 + n + m + k
+    raise AssertionError(member)
+
+
+def test_damaged_compressed_data_names_the_file(tmp_path):
+    """A flipped byte at the start of a member's deflate stream raised zlib.error (a traceback
+    and exit 1 in the app) instead of an EpisodeError."""
+    path, raw = _saved(tmp_path)
+    at = zipfile.ZipFile(path).getinfo("control_t.npy").header_offset  # its local header
+    n, m = struct.unpack("<HH", raw[at + 26:at + 30])  # name and extra-field lengths
+    data_at = at + 30 + n + m
+    bad = _write_damaged(tmp_path, raw, data_at)
+    with pytest.raises(EpisodeError, match=r"damaged\.npz' is not a readable \.npz archive"):
+        load_episode(bad)
+
+
+def test_damaged_zip_version_field_names_the_file(tmp_path):
+    """A flipped 'version needed' byte in the zip directory raised NotImplementedError."""
+    path, raw = _saved(tmp_path)
+    bad = _write_damaged(tmp_path, raw, _central_entry(raw, "odometry.npy") + 6)
+    with pytest.raises(EpisodeError, match=r"damaged\.npz' is not a readable \.npz archive"):
+        load_episode(bad)
+
+
+def test_damaged_zip_directory_does_not_drop_fields_silently(tmp_path):
+    """A flipped comment length in one directory entry hid the entries after it: the episode
+    loaded without landmarks, obs_true_id and meta, and without a word."""
+    path, raw = _saved(tmp_path)
+    bad = _write_damaged(tmp_path, raw, _central_entry(raw, "truth_pose.npy") + 33)
+    with pytest.raises(EpisodeError, match=r"damaged\.npz' is damaged: its zip directory lists "
+                                           r"9 of the 15 members"):
+        load_episode(bad)
+
+
+def test_one_flipped_byte_anywhere_is_refused_or_harmless(tmp_path):
+    """Every 5th byte flipped in turn: each load either refuses with an EpisodeError naming the
+    file or gives the very same episode (a byte zipfile never reads: a local header's sizes or
+    dates, the archive comment's length)."""
+    path, raw = _saved(tmp_path)
+    ref = load_episode(path)
+    refused = harmless = 0
+    for offset in range(0, len(raw), 5):
+        bad = _write_damaged(tmp_path, raw, offset)
+        try:
+            ep = load_episode(bad)
+        except EpisodeError as err:
+            assert "damaged.npz" in str(err)
+            refused += 1
+            continue
+        for f in fields(Episode):
+            want, got = getattr(ref, f.name), getattr(ep, f.name)
+            if f.name == "meta":
+                assert got == want, offset
+            else:
+                np.testing.assert_array_equal(got, want, err_msg=f"offset {offset}: {f.name}")
+        harmless += 1
+    assert refused > harmless > 0
