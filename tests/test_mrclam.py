@@ -129,6 +129,31 @@ def test_tiny_window_shift_and_gains(tiny):
     np.testing.assert_array_equal(ep.obs_step, [0, 0, 2])  # t=10.1 now precedes the 10.15 step
 
 
+def test_a_window_past_the_end_of_the_data_warns(tiny):
+    """The data (odometry inside the truth span) end at 0.3 s: a 5 s window comes out 0.3 s long
+    and says so; one within SHORT_WINDOW_WARN_S of its duration, or to the end by request
+    (duration_s=None), does not warn."""
+    with pytest.warns(DatasetWarning, match=r"robot 1 .*start_s=0 s, duration_s=5 s asks for "
+                      r"\[0, 5\] s but the ground truth ends at 0\.5 s \(the odometry at "
+                      r"0\.6 s\): the episode spans \[0\.0, 0\.3\] s, 0\.3 s of the 5 s"):
+        ep, report = load_mrclam(tiny, 1, duration_s=5.0)
+    assert report.span_s == pytest.approx(0.3)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DatasetWarning)
+        load_mrclam(tiny, 1, duration_s=1.2)  # 0.9 s short: no warning
+        load_mrclam(tiny, 1)
+        load_mrclam(tiny, 1, start_s=0.05, duration_s=0.2)  # inside the data
+
+
+def test_a_cut_short_odometry_file_warns(tiny):
+    """A download cut after the third odometry row: the odometry now ends before the truth."""
+    _write(tiny / "Robot1_Odometry.dat",
+           [(T0 + 10.0, 0.1, 0.0), (T0 + 10.1, 0.2, 0.5), (T0 + 10.1, 0.3, -0.5)])
+    with pytest.warns(DatasetWarning, match=r"asks for \[0\.05, 3\.05\] s but the odometry "
+                      r"ends at 0\.1 s: the episode spans \[0\.1, 0\.1\] s"):
+        load_mrclam(tiny, 1, start_s=0.05, duration_s=3.0)
+
+
 @pytest.mark.parametrize("robot", [0, 6, -1, 1.0, True, "1"])
 def test_robot_out_of_range_is_refused(tiny, robot):
     with pytest.raises(ConfigError, match="robot"):
@@ -253,6 +278,15 @@ def robot1(mrclam_dir):
     window = load_mrclam(mrclam_dir, 1, duration_s=300.0)
     full = load_mrclam(mrclam_dir, 1)
     return window, full, read_raw(mrclam_dir, 1)
+
+
+@pytest.mark.mrclam
+def test_real_window_past_the_end_warns_with_the_span_obtained(mrclam_dir):
+    """Robot 1's truth ends 759.8 s after time zero: [700, 1000] s gives 59.8 s, with a word."""
+    with pytest.warns(DatasetWarning, match=r"asks for \[700, 1000\] s but the ground truth "
+                      r"ends at 759\.8 s .*59\.8 s of the 300 s asked for"):
+        _, report = load_mrclam(mrclam_dir, 1, start_s=700.0, duration_s=300.0)
+    assert report.span_s == pytest.approx(59.8, abs=0.05)
 
 
 @pytest.mark.mrclam

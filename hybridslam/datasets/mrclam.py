@@ -27,6 +27,10 @@ How the episode is built:
   :class:`~hybridslam.errors.DatasetWarning` says so when more than 1 % (and at least
   ``UNKNOWN_WARN_MIN``) of the window's non-robot measurements carry an unknown barcode, which
   points at another dataset's ``Barcodes.dat`` (dataset 6: 0-2 per robot, about 0.05 %).
+* A window that reaches past the end of the data (``start_s + duration_s`` beyond the last
+  odometry row inside the truth span: a late window, or a file cut short) is shortened to the
+  data, with a :class:`~hybridslam.errors.DatasetWarning` naming the window asked for and the
+  span obtained when the episode is more than ``SHORT_WINDOW_WARN_S`` (1 s) shorter than asked.
 * The run is cut to the span that has ground truth (in dataset 6, robot 1's truth ends 128 s
   before its odometry). Time zero is the first odometry row inside that span; ``control_t`` is
   in seconds from it and the window is ``[start_s, start_s + duration_s]``.
@@ -82,6 +86,9 @@ ROBOT_SUBJECTS = (1, 2, 3, 4, 5)
 # central-95 % spread of the range and bearing residuals, rounded up.
 UNKNOWN_WARN_SHARE = 0.01  # of the window's non-robot measurements
 UNKNOWN_WARN_MIN = 5
+#: a window that reaches past the end of the data and comes out more than this shorter than its
+#: duration_s [s] warns (one odometry pause of the log lasts about 1 s)
+SHORT_WINDOW_WARN_S = 1.0
 ODOMETRY_STD = (0.10, 0.25)  # [m/s, rad/s]
 OBSERVATION_STD = (0.20, 0.02)  # [m, rad]
 
@@ -375,6 +382,28 @@ def _warn_unknown_barcodes(n_unknown: int, n_candidates: int, root: str, robot: 
             DatasetWarning, stacklevel=3)
 
 
+def _warn_short_window(start_s: float, duration_s: float | None, first_s: float, last_s: float,
+                       data_end_s: float, odometry_end_s: float, truth_end_s: float, root: str,
+                       robot: int) -> None:
+    """Warn when the window reaches past the end of the data (odometry inside the truth span)
+    and the episode is more than ``SHORT_WINDOW_WARN_S`` shorter than ``duration_s``: a window
+    too late, or a file cut short by a download. All times are seconds from time zero."""
+    if duration_s is None or start_s + duration_s <= data_end_s:
+        return  # to the end of the data by request, or a window inside the data
+    span = last_s - first_s
+    if duration_s - span <= SHORT_WINDOW_WARN_S:
+        return
+    ends = (f"the odometry ends at {odometry_end_s:.1f} s" if odometry_end_s <= truth_end_s
+            else f"the ground truth ends at {truth_end_s:.1f} s (the odometry at "
+                 f"{odometry_end_s:.1f} s)")
+    warnings.warn(
+        f"MRCLAM robot {robot} in '{root}': the window start_s={start_s:g} s, "
+        f"duration_s={duration_s:g} s asks for [{start_s:g}, {start_s + duration_s:g}] s but "
+        f"{ends}: the episode spans [{first_s:.1f}, {last_s:.1f}] s, {span:.1f} s of the "
+        f"{duration_s:g} s asked for (a window past the end of the recording, or a file cut "
+        f"short?)", DatasetWarning, stacklevel=3)
+
+
 def load_mrclam(
     dataset_dir: str | os.PathLike,
     robot: int,
@@ -458,6 +487,10 @@ def load_mrclam(
             f"MRCLAM window start_s={start_s} s, duration_s={duration_s} s holds no odometry of "
             f"robot {robot} (truth span lasts {rel[-1]:.1f} s)"
         )
+    _warn_short_window(start_s, duration_s, float(rows[0, 0] - t_ref),
+                       float(rows[-1, 0] - t_ref), float(rel[-1]),
+                       float(raw.odometry[-1, 0] + time_shift_s - t_ref), float(gt_t1 - t_ref),
+                       root, robot)
 
     meas = raw.measurement
     inside = (meas[:, 0] >= rows[0, 0]) & (meas[:, 0] <= rows[-1, 0])
