@@ -61,6 +61,7 @@ from hybridslam.variants import filter_config_from_mapping
 from ..nav.navigator import NavigateConfig
 from ..nav.planner import PlannerConfig
 from ..sim.controller import ControllerConfig
+from ..sim.display import require_display
 from ..sim.faults import FaultConfig
 from ..sim.odometry import NoiseConfig
 from ..sim.robot import RobotConfig
@@ -396,6 +397,8 @@ def _build_settings(cfg, overrides: list) -> Settings:
     )
     if settings.mode == "kinematic":
         refuse_without_physics(settings)
+    if settings.mode == "simulate" and sim.gui:
+        require_display()  # pybullet's GUI ends the process from C where no window can open
     if settings.mode == "simulate" and settings.world.landmark_height <= sensor.mount_height:
         raise ConfigError(f"world.landmark_height={settings.world.landmark_height} m is not above "
                           f"sensor.mount_height={sensor.mount_height} m: every ray of the scanner "

@@ -6,6 +6,7 @@ Layers, each a module that reads whole:
 - :mod:`testbed.sim.worlds`     -- ``WorldSpec``: landmarks and waypoints from a YAML path or a
   mapping, random worlds
 - :mod:`testbed.sim.world`      -- ``World``: the one object that owns a pybullet client
+- :mod:`testbed.sim.display`    -- ``require_display``: refuse ``sim.gui`` where no window opens
 - :mod:`testbed.sim.sensor`     -- ray-cast range-bearing sensor (``SensorConfig``)
 - :mod:`testbed.sim.odometry`   -- wheel encoders to ``[v, omega]`` (``NoiseConfig``)
 - :mod:`testbed.sim.controller` -- waypoint follower over numpy arrays (``ControllerConfig``)

@@ -21,6 +21,7 @@ import pybullet as pb
 from hybridslam.checks import check_int
 from hybridslam.errors import ConfigError
 
+from .display import require_display
 from .robot import CASTER_JOINT, WHEEL_JOINTS, RobotConfig, write_diffbot_urdf
 from .worlds import WorldSpec
 
@@ -57,9 +58,13 @@ class World:
                 f"sim.control_hz {control_hz} Hz"
             )
         self.substeps = self.physics_hz // self.control_hz
+        if gui:
+            require_display()
         self.client = pb.connect(pb.GUI if gui else pb.DIRECT)
         if self.client < 0:
-            raise ConfigError("pybullet could not connect (is a GUI already open?)")
+            raise ConfigError("pybullet could not open its GUI (sim.gui=true; one process can "
+                              "hold only one GUI connection)" if gui
+                              else "pybullet could not connect a DIRECT physics client")
         self.robot_id = -1
         self.robot: RobotConfig | None = None
         self.spec: WorldSpec | None = None
