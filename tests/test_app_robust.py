@@ -216,6 +216,31 @@ def test_killed_sweep_resumes_to_the_same_numbers(sig, reference_sweep, tmp_path
     assert rep.returncode == 0 and rep.stdout.startswith("jobs: all 3 jobs"), rep.stdout
 
 
+def test_a_sweep_job_refused_before_its_work_is_marked_failed_with_its_error(tmp_path):
+    """The job's folder used to be removed like a single run's, so the report called the job
+    'missing' and its error was in no file; a folder that holds a run is never marked."""
+    from testbed.app.report.runs import job_status
+
+    sweep = tmp_path / "sb"
+    args = ["-m", "variant.particles=0,5", "world=simple", "variant=fastslam1", *FAST]
+    proc = app(*args, f"hydra.sweep.dir={sweep}", cwd=tmp_path, check=False)
+    _one_error_line(proc, "variant.particles")
+    marker = json.loads((sweep / "0" / "run_status.json").read_text())
+    assert marker["status"] == "failed" and marker["started"] is False
+    assert "variant.particles" in marker["error"] and "variant.particles=0" in marker["overrides"]
+    assert not (sweep / "1").exists()  # the basic launcher stops the sweep at the error
+    status = job_status([sweep])
+    assert [n for _, n, _ in status.failed] == [0] and [n for _, n, _ in status.missing] == [1]
+    # a folder that holds a finished run keeps its marker when a refused job lands in it
+    held = tmp_path / "held"
+    _fake_run(held / "0")
+    finished = json.dumps({"status": "complete", "overrides": ["seed=0"]})
+    (held / "0" / "run_status.json").write_text(finished)
+    proc = app(*args, f"hydra.sweep.dir={held}", cwd=tmp_path, check=False)
+    _one_error_line(proc, "variant.particles")
+    assert (held / "0" / "run_status.json").read_text() == finished
+
+
 def _fake_run(folder: Path, **m):
     folder.mkdir(parents=True)
     base = {"variant": "fastslam1", "seed": 0, "particles": 5, "world": "w",

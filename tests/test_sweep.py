@@ -151,15 +151,18 @@ def test_sweeps_on_different_noise_are_never_paired(base_sweep):
 def test_failed_and_missing_jobs_are_listed_on_the_first_line(base_sweep, tmp_path):
     tmp, _ = base_sweep
     # a real failure: the second job's threshold is out of range; the sweep stops there (the
-    # job is refused before any work and leaves no folder: it is missing, as is the third)
+    # job is refused before any work: its folder is marked failed with the error; the third
+    # never started and is missing)
     proc = sweep(tmp_path / "bad", tmp / "cache", "variant=fastslam1",
                  "variant.resample_threshold=0.5,7,0.6", "seed=0", check=False)
     assert proc.returncode != 0
+    marker = json.loads((tmp_path / "bad" / "1" / "run_status.json").read_text())
+    assert marker["status"] == "failed" and "resample_threshold" in marker["error"]
     out = report(tmp_path / "bad", "--strict", "--no-figures")
     assert out.returncode == 1, out.stderr
     first = out.stdout.splitlines()[0]
     assert first.startswith("jobs: INCOMPLETE: 2 of 3 jobs failed or missing")
-    assert "#1 missing" in first and "resample_threshold=7" in first
+    assert "#1 failed" in first and "resample_threshold=7" in first
     assert "#2 missing" in first and "resample_threshold=0.6" in first
     # a killed job (folder left without metrics.json) and a job never started (no folder)
     copy = tmp_path / "copy"

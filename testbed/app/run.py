@@ -47,6 +47,7 @@ from .rundir import (
     RunFolder,
     install_signal_handlers,
     job_identity,
+    mark_unstarted,
     raise_pending,
     read_status,
     remove_unstarted,
@@ -319,7 +320,9 @@ def hydra_main(cfg) -> None:
     try:
         metrics = run(cfg, hc.runtime.output_dir, hc.overrides.task)
     except HybridSlamError as err:
-        if read_status(hc.runtime.output_dir) is None:
+        if hc.mode == RunMode.MULTIRUN:  # its folder, if it holds no run, is marked failed
+            mark_unstarted(hc.runtime.output_dir, _one_line(err), hc.overrides.task)
+        elif read_status(hc.runtime.output_dir) is None:
             remove_unstarted(hc.runtime.output_dir)  # the folder Hydra made for nothing
         print(f"hybridslam-run: error: {_one_line(err)}", file=sys.stderr)
         sys.exit(2)

@@ -24,9 +24,10 @@ resolved config without the run-control keys), so that a resume refuses a folder
 run is of another job: Hydra numbers a sweep's jobs by the order of its parameters, and a sweep
 resumed after its parameters, their order or a config changed would otherwise skip the jobs
 whose numbers held other runs (and Hydra has by then rewritten the folder's ``.hydra/``: the
-report reads the job's overrides from the marker first). A run that fails *before* its work
-started leaves no folder behind (the one Hydra made is removed when it holds nothing but Hydra's
-files).
+report reads the job's overrides from the marker first). A single run that fails *before* its
+work started leaves no folder behind (the one Hydra made is removed when it holds nothing but
+Hydra's files); a sweep's job keeps its folder, marked ``failed`` with the error and
+``started: false`` (:func:`mark_unstarted`), so that the report lists it as failed, not missing.
 
 Signals: :func:`install_signal_handlers` turns SIGTERM into :class:`Interrupted` (SIGINT is
 Python's ``KeyboardInterrupt``); the app prints one line and exits 128 + the signal number
@@ -54,7 +55,7 @@ from . import outputs
 
 __all__ = ["FINISHED", "MARKER", "RUN_CONTROL", "Interrupted", "RunFolder",
            "install_signal_handlers", "is_run_control", "job_identity", "raise_pending",
-           "read_status", "remove_unstarted", "signal_of"]
+           "mark_unstarted", "read_status", "remove_unstarted", "signal_of"]
 
 MARKER = "run_status.json"
 FINISHED = ("complete", "incomplete")
@@ -146,6 +147,26 @@ def remove_unstarted(folder: str | Path) -> None:
     folder = Path(folder)
     if folder.is_dir() and _only_hydra(folder):
         shutil.rmtree(folder, ignore_errors=True)
+
+
+def mark_unstarted(folder: str | Path, error: str, overrides) -> bool:
+    """Mark a sweep job's ``folder`` ``failed`` (``error``, ``overrides``, ``started: false``)
+    when the job was refused before its work started, so that the report lists it as failed
+    with its error instead of missing. Only a folder that holds nothing but Hydra's files (or
+    the marker of an earlier such refusal: a resumed sweep's job refused again) is marked: a
+    folder holding a run, one a refusal protects, or a run that failed after it started, is
+    left as it is. Returns whether the marker was written."""
+    folder = Path(folder)
+    if not folder.is_dir() or not all(p.name in _HYDRA or p.suffix == ".log" or p.name == MARKER
+                                      for p in folder.iterdir()):
+        return False
+    if (folder / MARKER).exists() and (read_status(folder) or {}).get("started") is not False:
+        return False
+    text = json.dumps({"status": "failed", "error": " ".join(str(error).split())[:500],
+                       "started": False, "overrides": [str(o) for o in overrides]},
+                      indent=2) + "\n"
+    outputs.write_atomic(folder / MARKER, lambda fh: fh.write(text))
+    return True
 
 
 class RunFolder:
