@@ -152,6 +152,17 @@ def test_record_rerun_without_rerun_is_a_config_error(monkeypatch):
         build_settings(compose_cfg("world=simple", "record.rerun=true"))
 
 
+def test_compare_names_a_run_folder_that_does_not_exist(tmp_path, capsys):
+    """It said the folder 'has no snapshots.npz; run it with plots.animation=true'."""
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "file").write_text("")
+    for name, want in (("nothere", "does not exist"), ("file", "is not a folder"),
+                       ("empty", "has no snapshots.npz")):
+        assert compare_cli.main([str(tmp_path / name), str(tmp_path / "empty")]) == 2
+        err = capsys.readouterr().err
+        assert f"run directory '{tmp_path / name}' {want}" in err, err
+
+
 def test_animation_of_a_baseline_is_a_config_error():
     with pytest.raises(ConfigError, match="plots.animation"):
         build_settings(compose_cfg("variant=ekf_slam", "plots.animation=true"))

@@ -151,6 +151,20 @@ def test_replay_drops_invalid_readings_and_counts_them(tmp_path):
     assert not (tmp_path / "e").exists()
 
 
+def test_a_baseline_prints_no_particle_count(tmp_path):
+    """EKF-SLAM (one hypothesis; metrics.json keeps particles 1) printed '1 particles'."""
+    np.savez(tmp_path / "ep.npz", **_fields())
+    proc = app(f"episode={tmp_path / 'ep.npz'}", "variant=ekf_slam",
+               f"hydra.run.dir={tmp_path / 'ekf'}", *FAST, cwd=tmp_path)
+    head = proc.stdout.splitlines()[0]
+    assert head.startswith("ekf_slam on ") and "particles" not in head, head
+    assert head.endswith(", seed 0 (replay)"), head
+    from testbed.app.run import _summary
+
+    m = {"variant": "fastslam1", "world": "w", "seed": 0, "particles": 5, "mode": "replay"}
+    assert _summary(m, tmp_path).splitlines()[0] == "fastslam1 on w, seed 0, 5 particles (replay)"
+
+
 # --- sweeps: kill, resume, report ---------------------------------------------------------------
 SWEEP = ["-m", "seed=0,1,2", *SHORT]
 

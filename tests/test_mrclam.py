@@ -269,6 +269,20 @@ def test_locate_dataset_accepts_a_parent_or_the_folder(tiny, tmp_path_factory):
         locate_dataset(parent, 6)
 
 
+
+def test_a_relative_path_that_does_not_resolve_names_the_absolute_one(tmp_path, monkeypatch):
+    """'../shared/data/mrclam' works only from the repository root; from elsewhere the error
+    says where it looked."""
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(DatasetError) as err:
+        locate_dataset("../shared/data/mrclam")
+    want = f"'{tmp_path.parent / 'shared' / 'data' / 'mrclam'}' from the working directory " \
+           f"'{tmp_path}'"
+    assert want in str(err.value)
+    with pytest.raises(DatasetError) as err:  # an absolute path is shown as it is, once
+        locate_dataset(tmp_path / "nowhere")
+    assert "working directory" not in str(err.value)
+
 # --- the real dataset 6 ---------------------------------------------------------------------
 
 

@@ -193,6 +193,14 @@ def test_victoria_park_errors_name_file_and_line(tmp_path, line, message):
         load_victoria_park(tmp_path / "none.txt")
 
 
+def test_a_relative_victoria_park_path_names_the_absolute_one(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(DatasetError) as err:
+        load_victoria_park("data/vp.txt")
+    assert (f"'data/vp.txt' does not exist (a relative path: '{tmp_path / 'data' / 'vp.txt'}' "
+            f"from the working directory '{tmp_path}')") in str(err.value)
+
+
 @pytest.mark.skipif(not HAS_GTSAM, reason="victoria_park.txt ships inside the optional gtsam "
                     "wheel (pip install hybridslam[smoothing])")
 def test_victoria_park_real_file_and_a_map_close_to_smoothing():

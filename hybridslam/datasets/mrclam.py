@@ -62,6 +62,7 @@ from ..angles import wrap_angle
 from ..checks import check_int, set_fields
 from ..episode import Episode, cleaned_episode
 from ..errors import ConfigError, DatasetError, DatasetWarning
+from .paths import resolved_note
 
 __all__ = [
     "DOWNLOAD_URL",
@@ -185,8 +186,9 @@ def locate_dataset(root: str | os.PathLike, dataset: int = 6) -> str:
         if os.path.isfile(os.path.join(folder, "Barcodes.dat")):
             return folder
     raise DatasetError(
-        f"no MRCLAM dataset at '{root}' (nor '{os.path.join(root, f'dataset{dataset}')}'): "
-        f"a dataset folder holds Barcodes.dat; download from {DOWNLOAD_URL}"
+        f"no MRCLAM dataset at '{root}' (nor '{os.path.join(root, f'dataset{dataset}')}')"
+        f"{resolved_note(root)}: a dataset folder holds Barcodes.dat; download from "
+        f"{DOWNLOAD_URL}"
     )
 
 

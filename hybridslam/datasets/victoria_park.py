@@ -53,6 +53,7 @@ import numpy as np
 
 from ..episode import Episode, cleaned_episode
 from ..errors import DatasetError
+from .paths import resolved_note
 
 __all__ = ["VictoriaParkOptions", "gtsam_data_file", "load_victoria_park"]
 
@@ -141,7 +142,7 @@ def load_victoria_park(path: str | os.PathLike | None = None,
             )
     path = os.fspath(path)
     if not os.path.isfile(path):
-        raise DatasetError(f"Victoria Park file '{path}' does not exist")
+        raise DatasetError(f"Victoria Park file '{path}' does not exist{resolved_note(path)}")
     odometry, odo_cov, sightings = _parse(path)
     if not odometry:
         raise DatasetError(f"Victoria Park file '{path}' holds no ODOMETRY line")

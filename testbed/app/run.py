@@ -78,9 +78,12 @@ def _write_episode(episode: Episode, out: Path, source: Path | None) -> None:
     save_episode(episode, target)
 
 
-def _summary(metrics: dict, out: Path) -> str:
-    head = (f"{metrics['variant']} on {metrics['world']}, seed {metrics['seed']}, "
-            f"{metrics['particles']} particles ({metrics['mode']})")
+def _summary(metrics: dict, out: Path, particle_filter: bool = True) -> str:
+    """The summary printed at a run's end; a baseline (``particle_filter=False``: dead
+    reckoning, EKF-SLAM, smoothing, whose ``particles`` is 1) names no particle count."""
+    count = f", {metrics['particles']} particles" if particle_filter else ""
+    head = (f"{metrics['variant']} on {metrics['world']}, seed {metrics['seed']}{count} "
+            f"({metrics['mode']})")
     lines = [head]
     for key, fmt in SUMMARY_KEYS:
         value = metrics.get(key)
@@ -259,7 +262,7 @@ def _run(s: Settings, ev, out: Path, folder: RunFolder, t_start: float) -> dict:
         viz.write(out, s, result, episode, snap, progress=progress_enabled(s.progress),
                   navigator=None if nav_record is None else nav_record["navigator"])
     folder.mark(metrics["status"], reasons=reasons)  # last: the run's outputs are complete
-    print(_summary(metrics, out))
+    print(_summary(metrics, out, particle_filter=s.filter_config is not None))
     print(cache_info.line())
     if posterior_reference.describe(metrics):
         print(posterior_reference.describe(metrics))
@@ -295,8 +298,8 @@ def _write_weights(out: Path, result: RunResult, plots: bool) -> None:
 def _write_plots(out: Path, result, episode, s: Settings, metrics: dict) -> None:
     from . import plots
 
-    title = (f"{metrics['variant']} on {metrics['world']} (seed {metrics['seed']}, "
-             f"M = {metrics['particles']})")
+    count = f", M = {metrics['particles']}" if s.filter_config is not None else ""
+    title = f"{metrics['variant']} on {metrics['world']} (seed {metrics['seed']}{count})"
     waypoints = s.world.waypoints if s.world is not None else None
     plots.plot_map(out / "map.png", result, episode, waypoints, title=title)
     threshold = s.filter_config.resample_threshold if s.filter_config is not None else None

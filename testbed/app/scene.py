@@ -166,6 +166,9 @@ def load_scene(run_dir) -> RunScene:
     """The scene of a finished run directory (its ``snapshots.npz`` and ``episode.npz``)."""
     run_dir = Path(run_dir)
     path = run_dir / SNAPSHOTS_FILE
+    if not run_dir.is_dir():
+        what = "is not a folder" if run_dir.exists() else "does not exist"
+        raise ConfigError(f"run directory '{run_dir}' {what}")
     if not path.is_file():
         raise ConfigError(f"run directory '{run_dir}' has no {SNAPSHOTS_FILE}; run it with "
                           f"plots.animation=true (or record.rerun=true) to record snapshots")
