@@ -129,6 +129,20 @@ def test_docs_app_md_shows_the_generated_defaults_table():
     assert "| `speed` | `3.0` |" in block and "| `robot` | `1` |" in block
 
 
+def test_readme_says_what_faults_harsh_injects():
+    """README said 'a kidnapping' for faults=harsh, whose file sets none."""
+    line = next(ln for ln in (REPO / "README.md").read_text().splitlines()
+                if ln.startswith("hybridslam-run faults=harsh"))
+    comment = line.split("#", 1)[1]
+    keys = yaml.safe_load((CONF / "faults" / "harsh.yaml").read_text())
+    keys.pop("defaults", None)
+    harsh = FaultConfig(**keys)
+    if harsh.kidnap_at_s is None:
+        assert "no kidnapping" in comment and "a kidnapping" not in comment, comment
+    else:
+        assert "kidnapping" in comment and "no kidnapping" not in comment, comment
+
+
 def _py_files():
     return sorted(TESTBED.rglob("*.py"))
 
