@@ -151,6 +151,20 @@ def test_replay_drops_invalid_readings_and_counts_them(tmp_path):
     assert not (tmp_path / "e").exists()
 
 
+def test_a_baseline_prints_no_particle_count(tmp_path):
+    """EKF-SLAM (one hypothesis; metrics.json keeps particles 1) printed '1 particles'."""
+    np.savez(tmp_path / "ep.npz", **_fields())
+    proc = app(f"episode={tmp_path / 'ep.npz'}", "variant=ekf_slam",
+               f"hydra.run.dir={tmp_path / 'ekf'}", *FAST, cwd=tmp_path)
+    head = proc.stdout.splitlines()[0]
+    assert head.startswith("ekf_slam on ") and "particles" not in head, head
+    assert head.endswith(", seed 0 (replay)"), head
+    from testbed.app.run import _summary
+
+    m = {"variant": "fastslam1", "world": "w", "seed": 0, "particles": 5, "mode": "replay"}
+    assert _summary(m, tmp_path).splitlines()[0] == "fastslam1 on w, seed 0, 5 particles (replay)"
+
+
 # --- sweeps: kill, resume, report ---------------------------------------------------------------
 SWEEP = ["-m", "seed=0,1,2", *SHORT]
 
@@ -214,6 +228,31 @@ def test_killed_sweep_resumes_to_the_same_numbers(sig, reference_sweep, tmp_path
     rep = subprocess.run([sys.executable, "-m", "testbed.app.report", str(sweep), "--strict"],
                          cwd=tmp_path, env=_env(), capture_output=True, text=True, timeout=60)
     assert rep.returncode == 0 and rep.stdout.startswith("jobs: all 3 jobs"), rep.stdout
+
+
+def test_a_sweep_job_refused_before_its_work_is_marked_failed_with_its_error(tmp_path):
+    """The job's folder used to be removed like a single run's, so the report called the job
+    'missing' and its error was in no file; a folder that holds a run is never marked."""
+    from testbed.app.report.runs import job_status
+
+    sweep = tmp_path / "sb"
+    args = ["-m", "variant.particles=0,5", "world=simple", "variant=fastslam1", *FAST]
+    proc = app(*args, f"hydra.sweep.dir={sweep}", cwd=tmp_path, check=False)
+    _one_error_line(proc, "variant.particles")
+    marker = json.loads((sweep / "0" / "run_status.json").read_text())
+    assert marker["status"] == "failed" and marker["started"] is False
+    assert "variant.particles" in marker["error"] and "variant.particles=0" in marker["overrides"]
+    assert not (sweep / "1").exists()  # the basic launcher stops the sweep at the error
+    status = job_status([sweep])
+    assert [n for _, n, _ in status.failed] == [0] and [n for _, n, _ in status.missing] == [1]
+    # a folder that holds a finished run keeps its marker when a refused job lands in it
+    held = tmp_path / "held"
+    _fake_run(held / "0")
+    finished = json.dumps({"status": "complete", "overrides": ["seed=0"]})
+    (held / "0" / "run_status.json").write_text(finished)
+    proc = app(*args, f"hydra.sweep.dir={held}", cwd=tmp_path, check=False)
+    _one_error_line(proc, "variant.particles")
+    assert (held / "0" / "run_status.json").read_text() == finished
 
 
 def _fake_run(folder: Path, **m):
