@@ -250,8 +250,12 @@ def test_a_sweep_job_refused_before_its_work_is_marked_failed_with_its_error(tmp
     _fake_run(held / "0")
     finished = json.dumps({"status": "complete", "overrides": ["seed=0"]})
     (held / "0" / "run_status.json").write_text(finished)
-    proc = app(*args, f"hydra.sweep.dir={held}", cwd=tmp_path, check=False)
+    proc = app(*args, "resume=true", f"hydra.sweep.dir={held}", cwd=tmp_path, check=False)
     _one_error_line(proc, "variant.particles")
+    assert (held / "0" / "run_status.json").read_text() == finished
+    # without resume the sweep guard refuses the whole sweep before Hydra writes
+    proc = app(*args, f"hydra.sweep.dir={held}", cwd=tmp_path, check=False)
+    _one_error_line(proc, "holds a sweep's runs already")
     assert (held / "0" / "run_status.json").read_text() == finished
 
 

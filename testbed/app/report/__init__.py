@@ -35,15 +35,15 @@ from pathlib import Path
 from hybridslam.errors import HybridSlamError
 
 from .. import outputs
-from .runs import JobStatus, ReportError, Run, check_numbers
+from .runs import JobStatus, ReportError, Run, require_numbers
 from .tables import (
     DEFAULT_BASELINE,
     DEFAULT_METRICS,
-    check_metrics,
     choose_baseline,
     group_runs,
     load_groups,
     paired_episodes,
+    require_metrics,
     summary_rows,
 )
 
@@ -124,9 +124,9 @@ def _read_inputs(groups, metrics, asked: bool) -> None:
     metrics (each asked-for key some run has, every value a number) and every ``nees.csv``."""
     runs = [r for g in groups for r in group_runs(g)]
     if asked:
-        check_metrics(runs, metrics)
+        require_metrics(runs, metrics)
     else:
-        check_numbers(runs, metrics)
+        require_numbers(runs, metrics)
     for r in runs:
         _ = r.nees  # read and checked once (Run.nees), for the tables and the NEES figure
 

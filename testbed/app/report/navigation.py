@@ -46,7 +46,7 @@ from scipy import stats
 
 from hybridslam.errors import HybridSlamError
 
-from .runs import JobStatus, ReportError, Run, check_numbers, job_status, load_runs, not_a_number
+from .runs import JobStatus, ReportError, Run, job_status, load_runs, not_a_number, require_numbers
 from .tables import condition_of
 
 OUTCOMES = ("goal_share", "collision_events", "contact_time_s", "min_clearance_m",
@@ -67,7 +67,7 @@ def load_navigation(folders) -> tuple[JobStatus, list[Run]]:
     the tables read a number, and the runs of one condition; else a ReportError."""
     status = job_status(folders)
     runs = load_runs(folders, status)  # no run at all is a ReportError naming the folder
-    check_numbers(runs, NUMBERS)
+    require_numbers(runs, NUMBERS)
     for r in runs:
         errors = r.metrics.get("goal_errors_m")
         if errors is not None and (not isinstance(errors, list)

@@ -30,7 +30,7 @@ from hybridslam.errors import HybridSlamError
 
 from ..rundir import FINISHED, is_run_control, read_status
 
-__all__ = ["JobStatus", "ReportError", "Run", "check_numbers", "job_status", "load_runs",
+__all__ = ["JobStatus", "ReportError", "Run", "require_numbers", "job_status", "load_runs",
            "not_a_number", "read_nees"]
 
 REQUIRED = ("variant", "seed", "particles", "episode_sha256")
@@ -86,7 +86,7 @@ def _shown(v) -> str:
     return text if len(text) <= 60 else text[:57] + "..."
 
 
-def check_numbers(runs, keys) -> None:
+def require_numbers(runs, keys) -> None:
     """A ReportError naming the file, the key and the value where a run's value of one of
     ``keys`` is not a finite number or null (:func:`not_a_number`): a metric a report reads
     beyond :data:`NUMERIC` (``--metric`` keys, the navigation outcomes)."""

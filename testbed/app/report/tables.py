@@ -39,9 +39,9 @@ import numpy as np
 from hybridslam.metrics import nees_band
 from hybridslam.stats import mean_margin, paired_wilcoxon, percentage_error
 
-from .runs import JobStatus, ReportError, Run, check_numbers, job_status, load_runs
+from .runs import JobStatus, ReportError, Run, job_status, load_runs, require_numbers
 
-__all__ = ["DEFAULT_BASELINE", "DEFAULT_METRICS", "Group", "build_groups", "check_metrics",
+__all__ = ["DEFAULT_BASELINE", "DEFAULT_METRICS", "Group", "build_groups", "require_metrics",
            "condition_of", "group_runs", "load_groups", "summary_rows", "nees_in_band"]
 
 DEFAULT_METRICS = ("rmse_pose_m", "rmse_landmarks_m", "rmse_pose_aligned_m",
@@ -148,7 +148,7 @@ def condition_of(m: dict) -> str:
     return m.get("condition_key") or f"world:{m.get('world')}"
 
 
-def _check_reference(run: Run, cond: str, references: dict, fingerprints: dict) -> None:
+def _refuse_mixed_reference(run: Run, cond: str, references: dict, fingerprints: dict) -> None:
     """A ReportError when ``run`` was scored against another posterior reference than an
     earlier run of its condition (settings) or of its episode (fingerprint): their distances to
     the reference are not comparable."""
@@ -195,7 +195,7 @@ def build_groups(runs: list[Run]) -> list[Group]:
                 raise ReportError(f"two runs of {label} on one episode with filter seed {fs}: "
                                   f"'{other.path}' and '{run.path}'")
         episode_runs.append(run)
-        _check_reference(run, cond, references, fingerprints)
+        _refuse_mixed_reference(run, cond, references, fingerprints)
     groups = sorted(by_condition.values(), key=lambda g: (g.name, str(g.condition)))
     names = defaultdict(int)
     for g in groups:
@@ -226,7 +226,7 @@ def group_runs(g: Group) -> list[Run]:
     return [r for label_runs in g.runs.values() for rs in label_runs.values() for r in rs]
 
 
-def check_metrics(runs: list[Run], metrics) -> None:
+def require_metrics(runs: list[Run], metrics) -> None:
     """A ReportError naming the first of ``metrics`` (keys asked for) that no run has, with the
     keys of the runs nearest to it (a mistyped ``--metric`` would otherwise be left out of
     every table, silently), or a run's value of one that is not a number (the file named)."""
@@ -236,7 +236,7 @@ def check_metrics(runs: list[Run], metrics) -> None:
             near = difflib.get_close_matches(metric, keys, n=5, cutoff=0.0)
             raise ReportError(f"no run has the metric {metric!r} (keys nearest to it: "
                               f"{', '.join(near)})")
-    check_numbers(runs, metrics)
+    require_numbers(runs, metrics)
 
 
 def _value(run: Run, metric: str) -> float:
