@@ -20,7 +20,8 @@ says UNCHECKED. A failed check is an error and writes nothing usable::
         --replace ga_pso_fastslam_rm [--add fastslam1 ...] --out pooled/
 
 (``--add``: new runs that join a variant's old ones, e.g. more filter seeds, instead of
-replacing them; a run the pool holds already is refused.)
+replacing them; the pooled runs must make a report, so a run the report would take for a
+repeat of a pooled one is refused.)
     python -m testbed.app.report.posterior pooled/
 
 (The canonical regeneration stays the whole study rerun at one commit.)
@@ -123,16 +124,11 @@ def _copy(job: Path, dest: Path, condition: str | None = None) -> dict:
     return m
 
 
-def _run_key(m: dict) -> tuple:
-    """What makes two runs the same run for the reports: variant, particles, episode, filter
-    seed."""
-    return m["variant"], m.get("particles"), m["seed"], m.get("filter_seed")
-
-
 def pool(old, new, replace, out: Path, add=frozenset()) -> str:
     """Copy as the module docstring says; returns a one-line summary. ``add``: variants whose
     new runs join the old runs of the variant instead of replacing them (more filter seeds or
-    particle counts); one that repeats a kept run is refused."""
+    particle counts); the pooled runs must then make a report (:func:`_refuse_unreportable`:
+    a new run the report would take for a repeat of a pooled one is refused)."""
     if out.exists():
         raise SystemExit(f"pool_sweeps: '{out}' exists; give a new --out")
     # every job checked before anything is copied
@@ -141,7 +137,7 @@ def pool(old, new, replace, out: Path, add=frozenset()) -> str:
     if set(replace) & set(add):
         raise SystemExit(f"pool_sweeps: {sorted(set(replace) & set(add))} both replaced and "
                          "added")
-    episodes, own_error, conditions, n_old, kept = {}, {}, set(), 0, set()
+    episodes, own_error, conditions, n_old = {}, {}, set(), 0
     for sweep in map(Path, old):
         for mj in sorted(sweep.glob("*/metrics.json")):
             m = json.loads(mj.read_text())
@@ -151,7 +147,6 @@ def pool(old, new, replace, out: Path, add=frozenset()) -> str:
             if m["variant"] in replace:
                 continue
             _copy(mj.parent, out / sweep.name / mj.parent.name)
-            kept.add(_run_key(m))
             n_old += 1
     if len(conditions) != 1:
         shutil.rmtree(out, ignore_errors=True)
@@ -165,9 +160,6 @@ def pool(old, new, replace, out: Path, add=frozenset()) -> str:
             why = None
             if m["variant"] not in replace | set(add):
                 why = f"variant {m['variant']} is neither a --replace nor an --add variant"
-            elif _run_key(m) in kept:
-                why = (f"it repeats a pooled run ({m['variant']}, {m.get('particles')} "
-                       f"particles, seed {m['seed']}, filter seed {m.get('filter_seed')})")
             elif episodes.get(m["seed"]) != m["episode_sha256"]:
                 why = f"seed {m['seed']}: its episode is not the old one"
             elif m.get("reference_mc_pose_m") != own_error.get(m["seed"]):
@@ -176,12 +168,26 @@ def pool(old, new, replace, out: Path, add=frozenset()) -> str:
                 shutil.rmtree(out, ignore_errors=True)
                 raise SystemExit(f"pool_sweeps: {mj}: {why}")
             _copy(mj.parent, out / f"new-{sweep.name}" / mj.parent.name, condition)
-            kept.add(_run_key(m))
             n_new += 1
+    _refuse_unreportable(out)
     jobs = _copy_multiruns(old, new, replace, out) if all(listed) else (
         "jobs unchecked: a sweep has no multirun.yaml")
     return (f"pooled {n_old} old and {n_new} new runs into {out} (condition {condition[:16]}; "
             f"every new episode and reference pool is the old one; {jobs})")
+
+
+def _refuse_unreportable(out: Path) -> None:
+    """SystemExit, ``out`` removed, where the report refuses the pooled runs: the report's own
+    grouping (labels from the overrides a sweep varies) decides what is a repeat, e.g. an
+    added run of a label, episode and filter seed the pool holds already."""
+    from testbed.app.report.runs import ReportError, load_runs
+    from testbed.app.report.tables import build_groups
+
+    try:
+        build_groups(load_runs([out]))
+    except ReportError as err:
+        shutil.rmtree(out, ignore_errors=True)
+        raise SystemExit(f"pool_sweeps: the pooled runs make no report: {err}") from err
 
 
 def _copy_multiruns(old, new, replace, out: Path) -> str:

@@ -245,6 +245,14 @@ def test_a_sweep_job_refused_before_its_work_is_marked_failed_with_its_error(tmp
     assert not (sweep / "1").exists()  # the basic launcher stops the sweep at the error
     status = job_status([sweep])
     assert [n for _, n, _ in status.failed] == [0] and [n for _, n, _ in status.missing] == [1]
+    # the refusal's marker is no run: the corrected sweep runs into the same folder
+    fixed = ["-m", "variant.particles=4,5", "world=simple", "variant=fastslam1",
+             "sim.engine=kinematic", "sim.max_duration_s=10", *FAST]
+    proc = app(*fixed, f"hydra.sweep.dir={sweep}", cwd=tmp_path, check=False)
+    assert proc.returncode in (0, 3), proc.stderr  # 3: incomplete (the 10 s cap)
+    rerun = json.loads((sweep / "0" / "run_status.json").read_text())
+    assert rerun["status"] in ("complete", "incomplete") and "started" not in rerun
+    assert (sweep / "1" / "metrics.json").is_file()
     # a folder that holds a finished run keeps its marker when a refused job lands in it
     held = tmp_path / "held"
     _fake_run(held / "0")

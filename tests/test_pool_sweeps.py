@@ -119,10 +119,21 @@ def test_added_runs_join_the_old_ones_and_a_repeat_is_refused(tmp_path):
     # a new run of a kept run's variant, episode and filter seed: refused, nothing kept
     _write(tmp_path / "again", "fastslam1", 1, 9.0, filter_seed=1, condition="c2",
            episode="c1-episode-1", reference_mc_pose_m=1.5)
-    with pytest.raises(SystemExit, match="repeats a pooled run"):
+    with pytest.raises(SystemExit, match="make no report: two runs of fastslam1 on one episode"):
         pool_sweeps.pool([tmp_path / "old"], [tmp_path / "again"], {"hybrid"},
                          tmp_path / "pooled2", add={"fastslam1"})
     assert not (tmp_path / "pooled2").exists()
+    # a run the report labels apart (another setting of the added variant) is no repeat
+    _write(tmp_path / "other", "fastslam1", 1, 9.0, filter_seed=1, condition="c2",
+           episode="c1-episode-1", reference_mc_pose_m=1.5)
+    other = next((tmp_path / "other").iterdir())
+    (other / ".hydra").mkdir()
+    (other / ".hydra" / "overrides.yaml").write_text("- variant=fastslam1\n- seed=1\n"
+                                                     "- variant.resample_threshold=0.5\n")
+    pool_sweeps.pool([tmp_path / "old"], [tmp_path / "other"], {"hybrid"},
+                     tmp_path / "pooled4", add={"fastslam1"})
+    assert any("resample_threshold" in lab for g in build_groups(load_runs(
+        [tmp_path / "pooled4"])) for lab in g.runs)
     with pytest.raises(SystemExit, match="neither a --replace nor an --add"):
         pool_sweeps.pool([tmp_path / "old"], [tmp_path / "more"], {"hybrid"},
                          tmp_path / "pooled3")

@@ -219,3 +219,26 @@ def test_git_provenance_is_none_outside_a_work_tree_top(tmp_path):
         head = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "HEAD"],
                               capture_output=True, text=True, check=True).stdout.strip()
         assert git_provenance(ROOT)["git_commit"] == head
+
+
+def test_git_provenance_never_writes_the_index(tmp_path):
+    # `git status` refreshed a stat-dirty index under index.lock: a commit the user made while
+    # a run started could fail on the lock
+    import os
+
+    from testbed.app.evidence import git_provenance
+
+    def git(*args):
+        subprocess.run(["git", "-C", str(tmp_path), "-c", "user.name=t", "-c",
+                        "user.email=t@t", *args], capture_output=True, check=True)
+
+    git("init", "-q")
+    (tmp_path / "a.txt").write_text("a\n")
+    git("add", "a.txt")
+    git("commit", "-q", "-m", "a")
+    index = tmp_path / ".git" / "index"
+    os.utime(index, (1_000_000, 1_000_000))
+    os.utime(tmp_path / "a.txt", None)  # stat-dirty: a refresh would rewrite the index
+    out = git_provenance(tmp_path)
+    assert out["git_commit"] and out["git_dirty"] is False
+    assert index.stat().st_mtime == 1_000_000

@@ -119,8 +119,10 @@ def git_provenance(root: Path = SOURCE_ROOT) -> dict:
 def _git(root: Path, *args: str) -> str | None:
     """``git -C root ARGS``' output, stripped, or None where it cannot be had."""
     try:
-        proc = subprocess.run(["git", "-C", str(root), *args], capture_output=True, text=True,
-                              timeout=10, check=False)
+        # --no-optional-locks: `git status` would refresh the index under index.lock, and a
+        # commit the user makes meanwhile would fail on the lock
+        proc = subprocess.run(["git", "--no-optional-locks", "-C", str(root), *args],
+                              capture_output=True, text=True, timeout=10, check=False)
     except (OSError, subprocess.SubprocessError):
         return None
     return proc.stdout.strip() if proc.returncode == 0 else None

@@ -135,7 +135,12 @@ def read_status(folder: str | Path) -> dict | None:
 
 
 def _holds_run(folder: Path) -> bool:
-    return any((folder / name).exists() for name in _RUN_FILES)
+    """Whether ``folder`` holds a run: its outputs, or a marker of one that started (the
+    marker of a job refused before its work, :func:`mark_unstarted`, records a refusal, and
+    a corrected rerun may take the folder)."""
+    if any((folder / name).exists() for name in _RUN_FILES if name != MARKER):
+        return True
+    return (folder / MARKER).exists() and (read_status(folder) or {}).get("started") is not False
 
 
 def _only_hydra(folder: Path) -> bool:

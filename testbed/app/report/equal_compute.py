@@ -112,8 +112,9 @@ def mixed_sweeps_note(what: str, folders) -> str | None:
 def comparisons(g: Group, target: str | None = None, notes: list | None = None
                 ) -> tuple[list[dict], list[dict]]:
     """(one row per method, metric and partner; one row per label: what it got). A metric
-    that some of a comparison's runs lack leaves its row out, with a line in ``notes``, and so
-    does a method and partner whose CPU times come from different sweep folders."""
+    that some of a comparison's runs lack leaves its row out, with a line in ``notes``; a
+    method and partner whose CPU times come from different sweep folders keep their rows,
+    with a line in ``notes`` saying so."""
     rows, costs, seen = [], [], []
     tgt = target if target in g.runs else None
     for method in (lab for lab in g.order if lab in SHORT):
