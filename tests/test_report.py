@@ -355,6 +355,9 @@ def test_a_baseline_no_group_has_is_an_error_naming_its_labels(tmp_path, capsys)
     ("rmse_pose_m", float("inf"), []),                            # not finite
     ("filter_seed", "0", []),                                     # read for the duplicates
     ("variant", ["fastslam1"], []),                               # not a string
+    ("episode_sha256", None, []),            # what runs pair on: a null paired every such run
+    ("seed", None, []),
+    ("seed", 1.5, []),
 ])
 def test_a_value_the_report_reads_that_is_not_a_number_is_named(tmp_path, capsys, key, value,
                                                                   args):

@@ -147,6 +147,12 @@ def _metrics_of(path: Path, m) -> dict:
                              if "episode_sha256" in missing else ""))
     if not isinstance(m["variant"], str):
         raise ReportError(f"'{path}': variant = {_shown(m['variant'])} is not a string")
+    # what runs are paired and grouped on: a null here paired every such run with every other
+    if not isinstance(m["episode_sha256"], str) or not m["episode_sha256"]:
+        raise ReportError(f"'{path}': episode_sha256 = {_shown(m['episode_sha256'])} is not a "
+                          "non-empty string (the episode's digest)")
+    if isinstance(m["seed"], bool) or not isinstance(m["seed"], int):
+        raise ReportError(f"'{path}': seed = {_shown(m['seed'])} is not a whole number")
     for key in NUMERIC:
         if not_a_number(m.get(key)):
             raise ReportError(f"'{path}': metric {key} = {_shown(m.get(key))} is not a number")
