@@ -82,7 +82,7 @@ def test_conditions_are_separate_groups(tmp_path):
 
 
 @pytest.mark.parametrize("setup, word", [
-    ("empty", "no metrics.json"),
+    ("empty", "no finished run (metrics.json)"),
     ("bad_json", "not readable JSON"),
     ("not_object", "not an object of metrics"),
     ("not_number", "metric rmse_pose_m = 'abc' is not a number"),
@@ -461,3 +461,19 @@ def test_the_documented_main_table_commands_work(tmp_path):
         else:
             assert argv[:3] == ["python", "-m", "testbed.app.report.equal_compute"], line
             assert equal_compute.main(argv[3:]) == 0, line
+
+
+def test_a_sweep_without_a_finished_run_names_its_jobs(tmp_path, capsys):
+    # every job failed or never ran: the error said only "no metrics.json below ..."
+    sweep = tmp_path / "sweep"
+    sweep.mkdir()
+    (sweep / "multirun.yaml").write_text(
+        "hydra:\n  overrides:\n    task: []\n  sweeper:\n    params:\n      seed: 0,1\n")
+    (sweep / "0" / ".hydra").mkdir(parents=True)
+    (sweep / "0" / ".hydra" / "overrides.yaml").write_text("- seed=0\n")
+    (sweep / "0" / "run_status.json").write_text(json.dumps(
+        {"status": "failed", "error": "boom", "started": False, "overrides": ["seed=0"]}))
+    assert main([str(sweep), "--no-figures"]) == 2
+    err = capsys.readouterr().err
+    assert "no finished run (metrics.json) below" in err
+    assert "#0 failed" in err and "#1 missing" in err

@@ -65,7 +65,7 @@ def test_the_command_prints_a_table_and_names_an_empty_folder(tmp_path, capsys):
     assert "| a | 1 | 3 / 3 / 3 | 0 |" in out
     (tmp_path / "empty").mkdir()
     assert main([str(tmp_path / "empty")]) == 2
-    assert "no metrics.json" in capsys.readouterr().err
+    assert "no finished run (metrics.json)" in capsys.readouterr().err
 
 
 def test_totals_add_up_the_runs(tmp_path):

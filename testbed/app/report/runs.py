@@ -227,8 +227,12 @@ def load_runs(folders, status: JobStatus | None = None) -> list[Run]:
             kept = [o for o in _job_overrides(path.parent) if not is_run_control(o)]
             runs.append(Run(path, m, kept))
     if not runs:
-        raise ReportError("no metrics.json below " + ", ".join(f"'{f}'" for f in folders)
-                          + ": is it a hybridslam-run output?")
+        # a sweep whose every job failed or never ran: say which, not only that nothing is here
+        jobs = (f"; {status.line(limit=5)}" if status is not None and status.expected
+                and not status.complete else "")
+        raise ReportError("no finished run (metrics.json) below "
+                          + ", ".join(f"'{f}'" for f in folders)
+                          + (jobs or ": is it a hybridslam-run output?"))
     return runs
 
 
