@@ -162,10 +162,8 @@ def mark_unstarted(folder: str | Path, error: str, overrides) -> bool:
     folder holding a run, one a refusal protects, or a run that failed after it started, is
     left as it is. Returns whether the marker was written."""
     folder = Path(folder)
-    if not folder.is_dir() or not all(p.name in _HYDRA or p.suffix == ".log" or p.name == MARKER
-                                      for p in folder.iterdir()):
-        return False
-    if (folder / MARKER).exists() and (read_status(folder) or {}).get("started") is not False:
+    if not folder.is_dir() or _holds_run(folder) or not all(
+            p.name in _HYDRA or p.suffix == ".log" or p.name == MARKER for p in folder.iterdir()):
         return False
     text = json.dumps({"status": "failed", "error": " ".join(str(error).split())[:500],
                        "started": False, "overrides": [str(o) for o in overrides]},
